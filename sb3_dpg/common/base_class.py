@@ -1,0 +1,496 @@
+"""The learning loop shared by every estimator, direction and step rule (SPEC §1)."""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+import sys
+import time
+import warnings
+from typing import Any, ClassVar, TypeVar
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+from stable_baselines3.common.base_class import BaseAlgorithm
+from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.policies import BasePolicy
+from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback
+from stable_baselines3.common.utils import safe_mean
+from stable_baselines3.common.vec_env import DummyVecEnv
+
+from sb3_dpg.common.buffers import TrialBatch, TrialBuffer
+from sb3_dpg.common.evaluation import evaluate_greedy
+from sb3_dpg.common.features import check_observation_space
+from sb3_dpg.common.policies import LinearPolicy, check_action_space
+from sb3_dpg.common.step_rules import DirectionEstimate, StepRule, make_step_rule
+
+SelfLinearPolicyGradient = TypeVar("SelfLinearPolicyGradient", bound="LinearPolicyGradient")
+
+DIRECTIONS = ("vanilla", "natural")
+
+
+class NonFiniteDataError(RuntimeError):
+    """The environment returned a non-finite observation or reward."""
+
+
+class LinearPolicyGradient(BaseAlgorithm):
+    """
+    Linear off-policy actor-critic with an LSTD-Q critic on compatible features
+    (Islam 2015; Silver et al. 2014; Degris, White & Sutton 2012).
+
+    One *learning trial* is one actor update: collect ``n_episodes`` episodes (or ``n_steps``
+    steps per env) with the behaviour policy, fit the critic by LSTD-Q, form the direction
+    (vanilla ``d = g`` or natural ``d = w``) and move θ by the step rule. Every ``eval_freq``
+    trials the greedy policy ``μ_θ`` is evaluated: the mean discounted return of
+    ``n_eval_episodes`` episodes, logged as ``eval/discounted_return`` and kept in
+    ``eval_history``. Subclasses choose the policy (the gradient estimator) and defaults.
+
+    The first positional argument may be the environment: ``NDPG(env)`` is
+    ``NDPG("LinearPolicy", env)``.
+
+    :param policy: ``"LinearPolicy"`` or a :class:`LinearPolicy` subclass (or the env, see above)
+    :param env: the environment or its registered id
+    :param step_rule: a name of :func:`~sb3_dpg.common.step_rules.make_step_rule`
+        (``"decay"``, ``"adaptive"``, ``"momentum"``, ``"nesterov"``, ...), a ``StepRule`` or a float
+    :param step_rule_kwargs: keyword arguments of the step rule
+    :param direction: ``"vanilla"`` (``d = g``) or ``"natural"`` (``d = w``)
+    :param n_episodes: episodes per trial (counted over all envs); default 1
+    :param n_steps: steps per env per trial, instead of ``n_episodes``
+    :param gamma: discount factor
+    :param behaviour_std: ``σ_β``, the standard deviation of the Gaussian behaviour noise
+    :param critic_ridge: ridge term ``λ`` of LSTD-Q
+    :param critic_forgetting: forgetting factor ``κ`` for critic statistics kept across trials
+    :param critic_recursive: Sherman-Morrison critic updates instead of one solve per trial
+    :param eval_env: environment for the greedy evaluation; default a fresh copy of ``env``
+    :param eval_freq: evaluate every this many trials (0 disables)
+    :param n_eval_episodes: episodes per evaluation
+    :param on_nonfinite: ``"raise"`` (default) or ``"skip"`` a trial whose data is not finite
+    :param log_interval: default number of trials between logger dumps in ``learn``
+    :param stats_window_size: window of the ``rollout/`` episode statistics
+    :param tensorboard_log: TensorBoard log folder
+    :param policy_kwargs: keyword arguments of the policy (features, ``init_scale``, ...)
+    :param verbose: 0 silent, 1 logger output, 2 debug
+    :param seed: seed of the behaviour noise, the evaluation and the initial θ
+    :param device: only ``"cpu"`` (and ``"auto"``, which means CPU): the hot path is numpy
+    :param _init_setup_model: build the policy at construction (SB3 signature)
+    """
+
+    policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {}
+    default_policy: ClassVar[type[LinearPolicy]]
+    policy: LinearPolicy
+
+    def __init__(
+        self,
+        policy: Any = "LinearPolicy",
+        env: GymEnv | str | None = None,
+        step_rule: str | StepRule | float = "decay",
+        step_rule_kwargs: dict[str, Any] | None = None,
+        direction: str = "vanilla",
+        n_episodes: int | None = None,
+        n_steps: int | None = None,
+        gamma: float = 0.99,
+        behaviour_std: float | None = 0.3,
+        critic_ridge: float = 1e-3,
+        critic_forgetting: float = 0.0,
+        critic_recursive: bool = False,
+        eval_env: GymEnv | str | None = None,
+        eval_freq: int = 1,
+        n_eval_episodes: int = 10,
+        on_nonfinite: str = "raise",
+        log_interval: int = 10,
+        stats_window_size: int = 100,
+        tensorboard_log: str | None = None,
+        policy_kwargs: dict[str, Any] | None = None,
+        verbose: int = 0,
+        seed: int | None = None,
+        device: str = "cpu",
+        _init_setup_model: bool = True,
+    ) -> None:
+        if env is None and not self._is_policy(policy):
+            policy, env = "LinearPolicy", policy
+        if str(device) not in ("cpu", "auto"):
+            raise ValueError(f"sb3-dpg runs on the CPU (its hot path is numpy); got device={device!r}")
+        self._check_hyperparameters(
+            direction,
+            n_episodes,
+            n_steps,
+            gamma,
+            behaviour_std,
+            eval_freq,
+            n_eval_episodes,
+            on_nonfinite,
+            log_interval,
+        )
+        super().__init__(
+            policy=policy,
+            env=env,
+            learning_rate=0.0,  # unused: the step rule sets the step size
+            policy_kwargs=policy_kwargs,
+            stats_window_size=stats_window_size,
+            tensorboard_log=tensorboard_log,
+            verbose=verbose,
+            device="cpu",
+            support_multi_env=True,
+            seed=seed,
+        )
+        if self.env is not None:
+            self._check_spaces(self.observation_space, self.action_space)
+        self.step_rule = make_step_rule(step_rule, **(step_rule_kwargs or {}))
+        self.step_rule_kwargs = step_rule_kwargs
+        self.direction = direction
+        self.n_episodes = 1 if n_episodes is None and n_steps is None else n_episodes
+        self.n_steps = n_steps
+        self.gamma = float(gamma)
+        self.behaviour_std = behaviour_std
+        self.critic_ridge = critic_ridge
+        self.critic_forgetting = critic_forgetting
+        self.critic_recursive = critic_recursive
+        self.eval_env = gym.make(eval_env) if isinstance(eval_env, str) else eval_env
+        self.eval_freq = eval_freq
+        self.n_eval_episodes = n_eval_episodes
+        self.on_nonfinite = on_nonfinite
+        self.log_interval = log_interval
+        self.n_trials = 0
+        self.eval_history: list[dict[str, float]] = []
+        self._rng: np.random.Generator | None = None
+        self._eval_rng: np.random.Generator | None = None
+        if _init_setup_model:
+            self._setup_model()
+
+    # ------------------------------------------------------------------ construction
+
+    @classmethod
+    def _is_policy(cls, policy: Any) -> bool:
+        if isinstance(policy, str):
+            return policy in cls.policy_aliases
+        return isinstance(policy, type) and issubclass(policy, BasePolicy)
+
+    @staticmethod
+    def _check_hyperparameters(
+        direction: str,
+        n_episodes: int | None,
+        n_steps: int | None,
+        gamma: float,
+        behaviour_std: float | None,
+        eval_freq: int,
+        n_eval_episodes: int,
+        on_nonfinite: str,
+        log_interval: int,
+    ) -> None:
+        if direction not in DIRECTIONS:
+            raise ValueError(f"direction must be one of {DIRECTIONS}, got {direction!r}")
+        if n_episodes is not None and n_steps is not None:
+            raise ValueError("Pass either n_episodes or n_steps (the trial length), not both")
+        if n_episodes is not None and not (isinstance(n_episodes, (int, np.integer)) and n_episodes >= 1):
+            raise ValueError(f"n_episodes must be an integer >= 1, got {n_episodes!r}")
+        if n_steps is not None and not (isinstance(n_steps, (int, np.integer)) and n_steps >= 1):
+            raise ValueError(f"n_steps must be an integer >= 1, got {n_steps!r}")
+        if not (isinstance(gamma, (int, float, np.floating)) and 0.0 <= gamma <= 1.0):
+            raise ValueError(f"gamma must be in [0, 1], got {gamma!r}")
+        if behaviour_std is not None and not (np.isfinite(behaviour_std) and behaviour_std >= 0):
+            raise ValueError(f"behaviour_std (σ of the behaviour noise) must be >= 0, got {behaviour_std!r}")
+        if not (isinstance(eval_freq, (int, np.integer)) and eval_freq >= 0):
+            raise ValueError(f"eval_freq must be an integer >= 0 (0 disables evaluation), got {eval_freq!r}")
+        if not (isinstance(n_eval_episodes, (int, np.integer)) and n_eval_episodes >= 1):
+            raise ValueError(f"n_eval_episodes must be an integer >= 1, got {n_eval_episodes!r}")
+        if on_nonfinite not in ("raise", "skip"):
+            raise ValueError(f"on_nonfinite must be 'raise' or 'skip', got {on_nonfinite!r}")
+        if not (isinstance(log_interval, (int, np.integer)) and log_interval >= 1):
+            raise ValueError(f"log_interval must be an integer >= 1, got {log_interval!r}")
+
+    @staticmethod
+    def _check_spaces(observation_space: spaces.Space, action_space: spaces.Space) -> None:
+        check_action_space(action_space)
+        check_observation_space(observation_space)
+
+    def _policy_kwargs(self) -> dict[str, Any]:
+        """:return: the keyword arguments the algorithm passes to its policy"""
+        return dict(
+            gamma=self.gamma,
+            critic_ridge=self.critic_ridge,
+            critic_forgetting=self.critic_forgetting,
+            critic_recursive=self.critic_recursive,
+            seed=self.seed,
+        )
+
+    def _setup_model(self) -> None:
+        self._check_spaces(self.observation_space, self.action_space)
+        if self._rng is None:  # a loaded model keeps its generators' state
+            self.set_random_seed(self.seed)
+        self.policy = self.policy_class(  # type: ignore[assignment]
+            self.observation_space, self.action_space, None, **{**self._policy_kwargs(), **self.policy_kwargs}
+        )
+        self._trial_buffer = TrialBuffer(
+            self.policy.n_features, self.policy.value_map.n_features, self.policy.action_dim
+        )
+        self._last_features: tuple[np.ndarray, np.ndarray] | None = None
+        self._warned_no_eval = False
+
+    def set_random_seed(self, seed: int | None = None) -> None:
+        """
+        Seed Python, numpy, torch, the env, and this algorithm's own generators (behaviour noise
+        and evaluation), so that the same seed gives bitwise the same θ.
+
+        :param seed: the seed (``None`` draws fresh entropy for the algorithm's generators)
+        """
+        super().set_random_seed(seed)
+        behaviour, evaluation = np.random.SeedSequence(seed).spawn(2)
+        self._rng = np.random.default_rng(behaviour)
+        self._eval_rng = np.random.default_rng(evaluation)
+        self._last_features = None
+
+    def _excluded_save_params(self) -> list[str]:
+        return [*super()._excluded_save_params(), "eval_env", "_trial_buffer", "_last_features"]
+
+    def set_env(self, env: GymEnv, force_reset: bool = True) -> None:
+        """See SB3's ``set_env``; the cached features of the last observation are dropped too."""
+        super().set_env(env, force_reset)
+        self._last_features = None
+
+    @property
+    def behaviour_scale(self) -> float:
+        """:return: the standard deviation of the behaviour policy actually used"""
+        return float(self.behaviour_std)
+
+    @property
+    def steps_per_trial(self) -> int | None:
+        """:return: environment steps per trial when fixed (``n_steps`` mode), else ``None``"""
+        return None if self.n_steps is None else self.n_steps * self.n_envs
+
+    # ------------------------------------------------------------------ learning
+
+    def learn(
+        self: SelfLinearPolicyGradient,
+        total_timesteps: int,
+        callback: MaybeCallback = None,
+        log_interval: int | None = None,
+        tb_log_name: str = "run",
+        reset_num_timesteps: bool = True,
+        progress_bar: bool = False,
+    ) -> SelfLinearPolicyGradient:
+        """
+        Train for ``total_timesteps`` environment steps (the last trial may overshoot, as in SB3).
+
+        :param total_timesteps: environment steps
+        :param callback: SB3 callback(s); ``on_step() -> False`` stops training
+        :param log_interval: trials between logger dumps (default: the constructor's)
+        :param tb_log_name: TensorBoard run name
+        :param reset_num_timesteps: start the step counter (and the step rule's plan) afresh
+        :param progress_bar: show a tqdm/rich progress bar
+        :return: the trained model
+        """
+        if self.env is None:
+            raise ValueError("This model has no environment: pass one with model.set_env(env) before learn()")
+        log_interval = self.log_interval if log_interval is None else log_interval
+        total_timesteps, callback = self._setup_learn(
+            total_timesteps, callback, reset_num_timesteps, tb_log_name, progress_bar
+        )
+        self.step_rule.plan(self.n_trials + self._planned_trials(total_timesteps - self.num_timesteps))
+        callback.on_training_start(locals(), globals())
+        trials_at_start = self.n_trials
+        while self.num_timesteps < total_timesteps:
+            if not self.collect_trial(callback):
+                break
+            self._update_current_progress_remaining(self.num_timesteps, total_timesteps)
+            self.train()
+            if self.eval_freq and self.n_trials % self.eval_freq == 0:
+                self.evaluate()
+            if (self.n_trials - trials_at_start) % log_interval == 0:
+                self.dump_logs()
+        callback.on_training_end()
+        return self
+
+    def _planned_trials(self, timesteps: int) -> int:
+        if self.steps_per_trial is not None:
+            return max(-(-timesteps // self.steps_per_trial), 1)
+        horizon = self._episode_horizon()
+        per_trial = self.n_episodes * horizon if horizon else timesteps
+        return max(-(-timesteps // max(per_trial, 1)), 1)
+
+    def _episode_horizon(self) -> int | None:
+        assert self.env is not None
+        spec = self.env.get_attr("spec", [0])[0]
+        return None if spec is None else spec.max_episode_steps
+
+    def collect_trial(self, callback: BaseCallback) -> bool:
+        """
+        Collect one trial's transitions with the behaviour policy into the trial buffer.
+
+        :param callback: called after every vectorised step
+        :return: ``False`` if the callback stopped training
+        """
+        assert self.env is not None and self._last_obs is not None and self._rng is not None
+        env, policy, buffer, rng = self.env, self.policy, self._trial_buffer, self._rng
+        buffer.reset()
+        callback.on_rollout_start()
+        if self._last_features is None:
+            self._last_features = policy.features(self._last_obs)
+        phi, psi = self._last_features
+        weights_t = policy.weight_matrix.T
+        sigma = self.behaviour_scale
+        episodes = steps = 0
+        while True:
+            mean = phi @ weights_t
+            actions = mean + sigma * rng.standard_normal(mean.shape) if sigma > 0 else mean
+            new_obs, rewards, dones, infos = env.step(policy.clip_actions(actions))
+            self.num_timesteps += env.num_envs
+            steps += 1
+            callback.update_locals(locals())
+            if not callback.on_step():
+                return False
+            self._update_info_buffer(infos, dones)
+            new_phi, new_psi = policy.features(new_obs)
+            next_psi = new_psi
+            if dones.any():
+                next_psi = self._bootstrap_features(new_psi, dones, infos)
+                episodes += int(dones.sum())
+                self._episode_num += int(dones.sum())
+            buffer.add(phi, psi, next_psi, actions, mean, rewards)
+            phi, psi = new_phi, new_psi
+            self._last_obs = new_obs  # type: ignore[assignment]
+            self._last_episode_starts = dones
+            if (steps >= self.n_steps) if self.n_steps is not None else (episodes >= self.n_episodes):
+                break
+        self._last_features = (phi, psi)
+        callback.update_locals(locals())
+        callback.on_rollout_end()
+        return True
+
+    def _bootstrap_features(
+        self, new_psi: np.ndarray, dones: np.ndarray, infos: list[dict[str, Any]]
+    ) -> np.ndarray:
+        # A finished env has already been reset: its row of new_psi belongs to the next episode.
+        # A time-limit cut-off bootstraps from the terminal observation; a true terminal state does not.
+        next_psi = new_psi.copy()
+        for index in np.flatnonzero(dones):
+            info = infos[index]
+            if info.get("TimeLimit.truncated", False) and "terminal_observation" in info:
+                terminal = np.asarray(info["terminal_observation"])[None]
+                next_psi[index] = self.policy.features(terminal)[1][0]
+            else:
+                next_psi[index] = 0.0
+        return next_psi
+
+    def _check_finite(self, batch: TrialBatch) -> bool:
+        if (
+            np.all(np.isfinite(batch.rewards))
+            and np.all(np.isfinite(batch.phi))
+            and np.all(np.isfinite(batch.next_psi))
+        ):
+            return True
+        what = "reward" if not np.all(np.isfinite(batch.rewards)) else "observation"
+        message = (
+            f"The environment returned a non-finite {what} during trial {self.n_trials + 1}; θ was not updated. "
+            "Check the env (or a wrapper) for NaN/inf, or pass on_nonfinite='skip' to drop such trials."
+        )
+        if self.on_nonfinite == "raise":
+            raise NonFiniteDataError(message)
+        warnings.warn(message, RuntimeWarning, stacklevel=3)
+        self.logger.record_mean("train/skipped_trials", 1.0)
+        return False
+
+    def train(self) -> None:
+        """One actor update from the trial buffer: critic fit, direction, step rule."""
+        batch = self._trial_buffer.batch()
+        if not self._check_finite(batch):
+            return
+        policy = self.policy
+        policy.critic.start_batch()
+        fits = []
+        natural = self.direction == "natural"
+        behaviour_std = self.behaviour_scale
+
+        def estimate_at(theta: np.ndarray) -> DirectionEstimate:
+            fit, gradient = policy.fit_critic(
+                batch.phi,
+                batch.psi,
+                batch.next_psi,
+                batch.rewards,
+                batch.actions,
+                batch.behaviour_mean,
+                behaviour_std,
+                theta=theta,
+            )
+            fits.append(fit)
+            return DirectionEstimate(gradient, fit.compatible_weights if natural else gradient)
+
+        update = self.step_rule.step(policy.theta.copy(), estimate_at)
+        policy.theta += update.delta
+        self.n_trials += 1
+        self._n_updates += 1
+        fit = fits[-1]
+        record = self.logger.record
+        record("train/n_updates", self._n_updates, exclude="tensorboard")
+        record("train/gradient_norm", float(np.linalg.norm(update.estimate.gradient)))
+        record("train/direction_norm", float(np.linalg.norm(update.estimate.direction)))
+        record("train/step_size", update.step_size)
+        record("train/step_norm", float(np.linalg.norm(update.delta)))
+        record("train/theta_norm", float(np.linalg.norm(policy.theta)))
+        record("train/critic_condition_number", fit.condition_number)
+        record("train/critic_fallbacks", policy.critic.n_fallbacks)
+        record("train/guard_events", self.step_rule.guard_events)
+        record("train/batch_size", len(batch))
+        for key, value in self.step_rule.diagnostics().items():
+            record(f"train/{key}", value)
+
+    # ------------------------------------------------------------------ evaluation and logging
+
+    def _resolve_eval_env(self) -> gym.Env | None:
+        if self.eval_env is not None:
+            return self.eval_env
+        assert self.env is not None
+        spec = self.env.get_attr("spec", [0])[0]
+        if spec is not None:
+            # SB3's Monitor is recorded in the spec but cannot be re-made; evaluation needs none.
+            self.eval_env = gym.make(dataclasses.replace(spec, additional_wrappers=()))
+        elif isinstance(self.env, DummyVecEnv):
+            self.eval_env = copy.deepcopy(self.env.envs[0])
+        elif not self._warned_no_eval:
+            self._warned_no_eval = True
+            warnings.warn(
+                "No evaluation env: the training env has no spec and is not a DummyVecEnv. Pass eval_env=... "
+                "to get eval/discounted_return, or eval_freq=0 to silence this.",
+                UserWarning,
+                stacklevel=3,
+            )
+        return self.eval_env
+
+    def evaluate(self) -> dict[str, float] | None:
+        """
+        Evaluate the greedy policy ``μ_θ`` (SPEC §1, step 5), log it and append it to ``eval_history``.
+
+        :return: the evaluation record, or ``None`` without an evaluation env
+        """
+        eval_env = self._resolve_eval_env()
+        if eval_env is None:
+            return None
+        assert self._eval_rng is not None
+        result = evaluate_greedy(self.policy.act, eval_env, self.n_eval_episodes, self.gamma, self._eval_rng)
+        entry = {
+            "trial": self.n_trials,
+            "timesteps": self.num_timesteps,
+            "discounted_return": float(result.discounted_returns.mean()),
+            "discounted_return_std": float(result.discounted_returns.std()),
+            "mean_reward": float(result.returns.mean()),
+        }
+        self.eval_history.append(entry)
+        self.logger.record("eval/discounted_return", entry["discounted_return"])
+        self.logger.record("eval/discounted_return_std", entry["discounted_return_std"])
+        self.logger.record("eval/mean_reward", entry["mean_reward"])
+        return entry
+
+    def dump_logs(self) -> None:
+        """Write the ``time/`` and ``rollout/`` statistics and dump the logger."""
+        assert self.ep_info_buffer is not None
+        time_elapsed = max((time.time_ns() - self.start_time) / 1e9, sys.float_info.epsilon)
+        fps = int((self.num_timesteps - self._num_timesteps_at_start) / time_elapsed)
+        self.logger.record("time/trials", self.n_trials, exclude="tensorboard")
+        self.logger.record("time/episodes", self._episode_num, exclude="tensorboard")
+        if len(self.ep_info_buffer) > 0:
+            self.logger.record("rollout/ep_rew_mean", safe_mean([info["r"] for info in self.ep_info_buffer]))
+            self.logger.record("rollout/ep_len_mean", safe_mean([info["l"] for info in self.ep_info_buffer]))
+        self.logger.record("time/fps", fps)
+        self.logger.record("time/time_elapsed", int(time_elapsed), exclude="tensorboard")
+        self.logger.record("time/total_timesteps", self.num_timesteps, exclude="tensorboard")
+        self.logger.dump(step=self.num_timesteps)

@@ -1,0 +1,141 @@
+"""Greedy-policy evaluation: the thesis's "cumulative reward" (Islam 2015, §3.4; SPEC §1)."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Protocol, runtime_checkable
+
+import gymnasium as gym
+import numpy as np
+from gymnasium.wrappers import OrderEnforcing, PassiveEnvChecker, TimeLimit
+from stable_baselines3.common.monitor import Monitor
+
+# Wrappers that neither change observations nor rewards: an env wrapped only in these can be
+# evaluated through its batch dynamics.
+_TRANSPARENT_WRAPPERS = (TimeLimit, OrderEnforcing, PassiveEnvChecker, Monitor)
+
+
+@runtime_checkable
+class BatchDynamics(Protocol):
+    """An environment whose dynamics advance a whole batch of episodes in one numpy step."""
+
+    horizon: int
+
+    def sample_initial_states(self, n: int, rng: np.random.Generator) -> np.ndarray: ...
+
+    def batch_step(
+        self, states: np.ndarray, actions: np.ndarray, rng: np.random.Generator
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]: ...
+
+    def observe(self, states: np.ndarray) -> np.ndarray: ...
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    """
+    Returns of greedy episodes.
+
+    :param discounted_returns: ``Σ_t γ^t r_t`` per episode
+    :param returns: undiscounted ``Σ_t r_t`` per episode
+    :param lengths: episode lengths
+    """
+
+    discounted_returns: np.ndarray
+    returns: np.ndarray
+    lengths: np.ndarray
+
+
+def batch_dynamics_of(env: gym.Env) -> tuple[BatchDynamics, int] | None:
+    """
+    :param env: an evaluation environment
+    :return: its batch dynamics and horizon, if it has them and no wrapper changes what it returns
+    """
+    horizon = None
+    layer = env
+    while isinstance(layer, gym.Wrapper):
+        if not isinstance(layer, _TRANSPARENT_WRAPPERS):
+            return None
+        if isinstance(layer, TimeLimit):
+            horizon = layer._max_episode_steps
+        layer = layer.env
+    if not isinstance(layer, BatchDynamics):
+        return None
+    return layer, int(horizon if horizon is not None else layer.horizon)
+
+
+def evaluate_greedy(
+    act: Callable[[np.ndarray], np.ndarray],
+    env: gym.Env,
+    n_episodes: int,
+    gamma: float,
+    rng: np.random.Generator,
+) -> Evaluation:
+    """
+    Run the greedy policy for ``n_episodes`` episodes from the start distribution.
+
+    Environments with batch dynamics (the thesis's MDPs) advance all episodes together in numpy;
+    any other env is stepped one episode at a time through the Gymnasium API.
+
+    :param act: maps observations ``(N, obs_dim)`` to clipped actions ``(N, action_dim)``
+    :param env: the evaluation environment (not the training env)
+    :param n_episodes: number of episodes
+    :param gamma: discount factor of the reported discounted return
+    :param rng: generator for the start states and the transition noise
+    :return: the episodes' returns
+    """
+    batched = batch_dynamics_of(env)
+    if batched is not None:
+        return _evaluate_batch(act, *batched, n_episodes, gamma, rng)
+    return _evaluate_sequential(act, env, n_episodes, gamma, rng)
+
+
+def _evaluate_batch(
+    act: Callable[[np.ndarray], np.ndarray],
+    mdp: BatchDynamics,
+    horizon: int,
+    n_episodes: int,
+    gamma: float,
+    rng: np.random.Generator,
+) -> Evaluation:
+    states = mdp.sample_initial_states(n_episodes, rng)
+    alive = np.ones(n_episodes, dtype=bool)
+    discounted = np.zeros(n_episodes)
+    undiscounted = np.zeros(n_episodes)
+    lengths = np.zeros(n_episodes, dtype=int)
+    discount = 1.0
+    for _ in range(horizon):
+        states, rewards, terminated = mdp.batch_step(states, act(mdp.observe(states)), rng)
+        rewards = np.where(alive, rewards, 0.0)
+        discounted += discount * rewards
+        undiscounted += rewards
+        lengths += alive
+        alive &= ~terminated
+        if not alive.any():
+            break
+        discount *= gamma
+    return Evaluation(discounted, undiscounted, lengths)
+
+
+def _evaluate_sequential(
+    act: Callable[[np.ndarray], np.ndarray],
+    env: gym.Env,
+    n_episodes: int,
+    gamma: float,
+    rng: np.random.Generator,
+) -> Evaluation:
+    discounted = np.zeros(n_episodes)
+    undiscounted = np.zeros(n_episodes)
+    lengths = np.zeros(n_episodes, dtype=int)
+    for episode in range(n_episodes):
+        obs, _ = env.reset(seed=int(rng.integers(2**31)))
+        done, discount = False, 1.0
+        while not done:
+            action = act(np.asarray(obs, dtype=np.float64).reshape(1, -1))[0]
+            obs, reward, terminated, truncated, _ = env.step(action.astype(env.action_space.dtype))
+            discounted[episode] += discount * float(reward)
+            undiscounted[episode] += float(reward)
+            lengths[episode] += 1
+            discount *= gamma
+            done = terminated or truncated
+    return Evaluation(discounted, undiscounted, lengths)

@@ -1,0 +1,208 @@
+"""LSTD-Q on compatible features (Islam 2015, §2.6.2, eq. 2.16-2.20; Lagoudakis & Parr 2003)."""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.linalg import lapack
+
+
+@dataclass(frozen=True)
+class CriticFit:
+    """
+    The result of one LSTD-Q solve.
+
+    :param compatible_weights: ``w``, the weights of the compatible features (the advantage part)
+    :param value_weights: ``v``, the weights of the baseline features ``ψ(s)``
+    :param condition_number: 1-norm condition number estimate of the regularised system
+    :param fallback: whether the solve fell back to least squares
+    """
+
+    compatible_weights: np.ndarray
+    value_weights: np.ndarray
+    condition_number: float
+    fallback: bool
+
+
+class LSTDQCritic:
+    """
+    ``Q(s, a) = f_c(s, a)ᵀ w + ψ(s)ᵀ v`` fitted by least-squares temporal differences.
+
+    With joint features ``f = [f_c ; ψ(s)]`` and next-state features ``f' = [0 ; ψ(s')]`` (the
+    compatible part vanishes under the target policy at ``s'``), it solves
+    ``(Σ ρ f (f - γ f')ᵀ + λ I) [w; v] = Σ ρ f r``.
+
+    Statistics of earlier batches can be kept with a forgetting factor ``κ``: the system of a
+    trial is ``κ A_prev + A_batch``. ``κ = 0`` (default) fits each batch on its own.
+
+    :param n_compatible: number of compatible features (policy parameters)
+    :param n_value: number of baseline features
+    :param gamma: discount factor
+    :param ridge: ``λ > 0``, the ridge term that keeps the system invertible
+    :param forgetting: ``κ ∈ [0, 1]``, weight of the previous trials' statistics
+    :param recursive: update the inverse sample by sample (Sherman-Morrison) instead of one solve;
+        then ``λ`` only enters the initial inverse ``I / λ``
+    :param rcond_threshold: systems whose reciprocal condition number falls below this are solved
+        by least squares instead (and reported)
+    """
+
+    def __init__(
+        self,
+        n_compatible: int,
+        n_value: int,
+        gamma: float,
+        ridge: float = 1e-3,
+        forgetting: float = 0.0,
+        recursive: bool = False,
+        rcond_threshold: float = 1e-12,
+    ) -> None:
+        if not 0.0 <= gamma <= 1.0:
+            raise ValueError(f"gamma must be in [0, 1], got {gamma}")
+        if not ridge >= 0.0:
+            raise ValueError(f"ridge must be >= 0, got {ridge}")
+        if recursive and ridge <= 0.0:
+            raise ValueError("ridge must be > 0 with recursive=True: the initial inverse is I / ridge")
+        if not 0.0 <= forgetting <= 1.0:
+            raise ValueError(f"forgetting must be in [0, 1], got {forgetting}")
+        self.n_compatible = n_compatible
+        self.n_value = n_value
+        self.gamma = gamma
+        self.ridge = ridge
+        self.forgetting = forgetting
+        self.recursive = recursive
+        self.rcond_threshold = rcond_threshold
+        size = n_compatible + n_value
+        # The arrays below are shared with the policy's torch buffers: update them in place.
+        self.A = np.zeros((size, size))
+        self.b = np.zeros(size)
+        self.A_inv = np.eye(size) / ridge if recursive else np.zeros((0, 0))
+        self.weights = np.zeros(size)
+        self.n_fallbacks = 0
+        self._carry: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+
+    @property
+    def compatible_weights(self) -> np.ndarray:
+        """:return: ``w``, a view into the solution"""
+        return self.weights[: self.n_compatible]
+
+    @property
+    def value_weights(self) -> np.ndarray:
+        """:return: ``v``, a view into the solution"""
+        return self.weights[self.n_compatible :]
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        """:return: the statistics and weights to save with the model"""
+        return {"A": self.A, "b": self.b, "A_inv": self.A_inv, "weights": self.weights}
+
+    def start_batch(self) -> None:
+        """
+        Freeze the statistics kept from earlier trials. Fits until the next call start from them,
+        so a batch can be refitted (Nesterov's look-ahead) without being counted twice.
+        """
+        if self.forgetting == 0.0:
+            self._carry = None
+        else:
+            kappa = self.forgetting
+            inv = self.A_inv / kappa if self.recursive else self.A_inv
+            self._carry = (kappa * self.A, kappa * self.b, inv)
+
+    def fit(
+        self,
+        compatible: np.ndarray,
+        value: np.ndarray,
+        next_value: np.ndarray,
+        rewards: np.ndarray,
+        sample_weights: np.ndarray | None = None,
+    ) -> CriticFit:
+        """
+        Fit the critic on one batch of transitions.
+
+        :param compatible: compatible features ``f_c(s_t, a_t)``, ``(T, n_compatible)``
+        :param value: baseline features ``ψ(s_t)``, ``(T, n_value)``
+        :param next_value: ``ψ(s_{t+1})``, zero rows where ``s_{t+1}`` is terminal, ``(T, n_value)``
+        :param rewards: ``r_t``, ``(T,)``
+        :param sample_weights: importance weights ``ρ_t`` (``None`` for all ones)
+        :return: the fitted weights and the solve's diagnostics
+        """
+        features = np.concatenate([compatible, value], axis=1)
+        weighted = features if sample_weights is None else features * sample_weights[:, None]
+        if self.recursive:
+            return self._fit_recursive(features, weighted, next_value, rewards)
+        A = weighted.T @ features
+        A[:, self.n_compatible :] -= self.gamma * (weighted.T @ next_value)
+        b = weighted.T @ rewards
+        if self._carry is not None:
+            A += self._carry[0]
+            b += self._carry[1]
+        self.A[...] = A
+        self.b[...] = b
+        if self.ridge:
+            A[np.diag_indices_from(A)] += self.ridge
+        solution, rcond, fallback = self._solve(A, b)
+        return self._finish(solution, 1.0 / rcond if rcond > 0 else np.inf, fallback)
+
+    def _solve(self, A: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, float, bool]:
+        # LU with LAPACK's O(k²) condition estimate: a full SVD per trial would cost more than the fit.
+        lu, piv, info = lapack.dgetrf(A)
+        rcond = 0.0
+        if info == 0:
+            rcond, _ = lapack.dgecon(lu, np.abs(A).sum(axis=0).max())
+            if rcond >= self.rcond_threshold:
+                solution, _ = lapack.dgetrs(lu, piv, b[:, None])
+                if np.all(np.isfinite(solution)):
+                    return solution[:, 0], rcond, False
+        return self._least_squares(A, b), rcond, True
+
+    def _least_squares(self, A: np.ndarray, b: np.ndarray) -> np.ndarray:
+        self.n_fallbacks += 1
+        if self.n_fallbacks == 1:
+            warnings.warn(
+                "The LSTD-Q system is singular or ill-conditioned (e.g. no exploration noise, identical "
+                "states, or features that are never active); solving it by least squares instead. "
+                "Raise `ridge` or the exploration noise if this persists. Further fallbacks are counted "
+                "in the logger under train/critic_fallbacks.",
+                RuntimeWarning,
+                stacklevel=4,
+            )
+        return np.linalg.lstsq(A, b, rcond=None)[0]
+
+    def _fit_recursive(
+        self, features: np.ndarray, weighted: np.ndarray, next_value: np.ndarray, rewards: np.ndarray
+    ) -> CriticFit:
+        size = features.shape[1]
+        if self._carry is None:
+            A_inv, A, b = np.eye(size) / self.ridge, np.zeros((size, size)), np.zeros(size)
+        else:
+            A, b, A_inv = (array.copy() for array in self._carry)
+        targets = features.copy()
+        targets[:, self.n_compatible :] -= self.gamma * next_value
+        for u, v in zip(weighted, targets):
+            # Sherman-Morrison: (A + u vᵀ)⁻¹ = A⁻¹ - A⁻¹u vᵀA⁻¹ / (1 + vᵀA⁻¹u)
+            Au = A_inv @ u
+            vA = v @ A_inv
+            denominator = 1.0 + vA @ u
+            if abs(denominator) > 1e-12:
+                A_inv -= np.outer(Au, vA) / denominator
+        A += weighted.T @ targets
+        b += weighted.T @ rewards
+        self.A[...] = A
+        self.b[...] = b
+        self.A_inv[...] = A_inv
+        solution = A_inv @ b
+        fallback = not np.all(np.isfinite(solution))
+        if fallback:
+            solution = self._least_squares(A + self.ridge * np.eye(size), b)
+        return self._finish(
+            solution, float(np.abs(A_inv).sum(axis=0).max() * np.abs(A).sum(axis=0).max()), fallback
+        )
+
+    def _finish(self, solution: np.ndarray, condition_number: float, fallback: bool) -> CriticFit:
+        self.weights[...] = solution
+        return CriticFit(
+            compatible_weights=self.weights[: self.n_compatible].copy(),
+            value_weights=self.weights[self.n_compatible :].copy(),
+            condition_number=float(condition_number),
+            fallback=bool(fallback),
+        )

@@ -1,0 +1,287 @@
+"""The linear policy with its LSTD-Q critic, shared by the DPG and SPG families."""
+
+from __future__ import annotations
+
+from abc import abstractmethod
+from typing import Any
+
+import numpy as np
+import torch as th
+from gymnasium import spaces
+from stable_baselines3.common.policies import BasePolicy
+from stable_baselines3.common.type_aliases import PyTorchObs
+from stable_baselines3.common.utils import is_vectorized_observation
+
+from sb3_dpg.common.features import FeatureMap, WithBias, check_observation_space, make_feature_map
+from sb3_dpg.common.lstd import CriticFit, LSTDQCritic
+
+
+def check_action_space(action_space: spaces.Space) -> None:
+    """
+    Fail early, with the way out, on action spaces a linear-Gaussian actor cannot use.
+
+    :param action_space: the environment's action space
+    """
+    if not isinstance(action_space, spaces.Box):
+        raise ValueError(
+            f"sb3-dpg needs a continuous Box action space, got {action_space}. The deterministic and "
+            "stochastic policy gradients here are defined for continuous actions: for discrete actions "
+            "use a discrete-action algorithm (e.g. SB3's PPO or DQN), or wrap the env so it takes a Box action."
+        )
+    if len(action_space.shape) != 1:
+        raise ValueError(f"Only flat (1-D) Box action spaces are supported, got shape {action_space.shape}")
+    if not (np.all(np.isfinite(action_space.low)) and np.all(np.isfinite(action_space.high))):
+        raise ValueError(
+            f"The action space {action_space} must have finite bounds (actions are clipped to it)"
+        )
+
+
+class LinearPolicy(BasePolicy):
+    """
+    A policy whose mean action is linear in features, ``μ_θ(s) = Θᵀ φ(s)`` (Islam 2015, eq. 3.2),
+    together with the LSTD-Q critic on its compatible features.
+
+    θ is kept as ``vec(Θ)``: index ``j·n + i`` holds ``Θ[i, j]`` (feature ``i``, action ``j``).
+    θ, the feature centres and the critic's statistics are numpy arrays on the hot path; the torch
+    buffers registered for SB3's ``save``/``load`` share their memory, so nothing is copied per step.
+
+    :param observation_space: a flat Box
+    :param action_space: a flat, bounded Box
+    :param lr_schedule: unused (SB3 signature); the step rule lives in the algorithm
+    :param features: the policy features ``φ``: ``"rbf"``, ``"linear"``, a FeatureMap or a callable
+    :param features_kwargs: keyword arguments of the feature map
+    :param value_features: the baseline features ``ψ``; ``None`` means ``[φ(s), 1]``
+    :param value_features_kwargs: keyword arguments of the baseline feature map
+    :param init_scale: θ is drawn from ``U[-init_scale, init_scale]`` (0 gives zeros)
+    :param gamma: discount factor of the critic
+    :param critic_ridge: ridge term ``λ`` of LSTD-Q
+    :param critic_forgetting: forgetting factor ``κ`` for statistics kept across trials
+    :param critic_recursive: Sherman-Morrison updates instead of one solve per trial
+    :param seed: seed for random centres and the initial θ
+    """
+
+    def __init__(
+        self,
+        observation_space: spaces.Space,
+        action_space: spaces.Space,
+        lr_schedule: Any = None,
+        features: Any = "rbf",
+        features_kwargs: dict[str, Any] | None = None,
+        value_features: Any = None,
+        value_features_kwargs: dict[str, Any] | None = None,
+        init_scale: float = 0.0,
+        gamma: float = 0.99,
+        critic_ridge: float = 1e-3,
+        critic_forgetting: float = 0.0,
+        critic_recursive: bool = False,
+        seed: int | None = None,
+    ) -> None:
+        check_observation_space(observation_space)
+        check_action_space(action_space)
+        super().__init__(observation_space, action_space)
+        if not init_scale >= 0:
+            raise ValueError(f"init_scale must be >= 0, got {init_scale}")
+        rng = np.random.default_rng(seed)
+        self.feature_map: FeatureMap = make_feature_map(
+            features, observation_space, rng, **(features_kwargs or {})
+        )
+        if value_features is None:
+            self.value_map: FeatureMap = WithBias(self.feature_map)
+        else:
+            self.value_map = make_feature_map(
+                value_features, observation_space, rng, **(value_features_kwargs or {})
+            )
+        self._value_extends_policy = value_features is None
+        self.n_features = self.feature_map.n_features
+        self.action_dim = int(action_space.shape[0])
+        self.n_params = self.n_features * self.action_dim
+        self.action_low = action_space.low.astype(np.float64)
+        self.action_high = action_space.high.astype(np.float64)
+        self.theta = (
+            rng.uniform(-init_scale, init_scale, size=self.n_params)
+            if init_scale > 0
+            else np.zeros(self.n_params)
+        )
+        self.critic = LSTDQCritic(
+            self.n_params,
+            self.value_map.n_features,
+            gamma=gamma,
+            ridge=critic_ridge,
+            forgetting=critic_forgetting,
+            recursive=critic_recursive,
+        )
+        self._constructor_kwargs = dict(
+            features=features,
+            features_kwargs=features_kwargs,
+            value_features=value_features,
+            value_features_kwargs=value_features_kwargs,
+            init_scale=init_scale,
+            gamma=gamma,
+            critic_ridge=critic_ridge,
+            critic_forgetting=critic_forgetting,
+            critic_recursive=critic_recursive,
+            seed=seed,
+        )
+        self._register_numpy_buffer("actor_theta", self.theta)
+        for name, array in self.feature_map.arrays().items():
+            self._register_numpy_buffer(f"features_{name}", array)
+        if not self._value_extends_policy:
+            for name, array in self.value_map.arrays().items():
+                self._register_numpy_buffer(f"value_features_{name}", array)
+        for name, array in self.critic.arrays().items():
+            self._register_numpy_buffer(f"critic_{name}", array)
+
+    def _register_numpy_buffer(self, name: str, array: np.ndarray) -> None:
+        # th.from_numpy shares memory: in-place numpy updates are what state_dict() saves, and
+        # load_state_dict()'s in-place copy lands in the numpy arrays.
+        self.register_buffer(name, th.from_numpy(array))
+
+    def _get_constructor_parameters(self) -> dict[str, Any]:
+        data = super()._get_constructor_parameters()
+        data.update(self._constructor_kwargs)
+        return data
+
+    # ------------------------------------------------------------------ features and actions
+
+    @property
+    def weight_matrix(self) -> np.ndarray:
+        """:return: ``Θᵀ`` as an ``(action_dim, n_features)`` view of θ"""
+        return self.theta.reshape(self.action_dim, self.n_features)
+
+    def features(self, observations: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """
+        :param observations: ``(N, obs_dim)``
+        :return: policy features ``φ(s)`` and baseline features ``ψ(s)``, computed once
+        """
+        phi = self.feature_map(observations)
+        if self._value_extends_policy:
+            return phi, np.concatenate([phi, np.ones((phi.shape[0], 1))], axis=1)
+        return phi, self.value_map(observations)
+
+    def mean_actions(self, phi: np.ndarray, theta: np.ndarray | None = None) -> np.ndarray:
+        """
+        :param phi: policy features ``(N, n_features)``
+        :param theta: parameters to use instead of the current θ
+        :return: ``μ_θ(s) = Θᵀφ(s)``, unclipped, ``(N, action_dim)``
+        """
+        theta = self.theta if theta is None else theta
+        return phi @ theta.reshape(self.action_dim, self.n_features).T
+
+    def clip_actions(self, actions: np.ndarray) -> np.ndarray:
+        """:return: actions clipped to the action box"""
+        return np.clip(actions, self.action_low, self.action_high)
+
+    def act(self, observations: np.ndarray, deterministic: bool = True) -> np.ndarray:
+        """
+        :param observations: ``(N, obs_dim)``
+        :param deterministic: return the mean; otherwise sample the policy's own distribution
+        :return: clipped actions ``(N, action_dim)``
+        """
+        mean = self.feature_map(observations) @ self.weight_matrix.T
+        if not deterministic:
+            mean = self.sample_target(mean, np.random)
+        return self.clip_actions(mean)
+
+    def sample_target(self, mean: np.ndarray, rng: Any) -> np.ndarray:
+        """
+        Sample the target policy at the given means (deterministic policies return the mean).
+
+        :param mean: ``(N, action_dim)``
+        :param rng: a numpy generator (or the ``np.random`` module)
+        """
+        return mean
+
+    def predict(
+        self,
+        observation: np.ndarray | dict[str, np.ndarray],
+        state: tuple[np.ndarray, ...] | None = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = False,
+    ) -> tuple[np.ndarray, tuple[np.ndarray, ...] | None]:
+        """
+        The SB3 ``predict``, computed in numpy (no tensor round trip).
+
+        :param observation: one observation or a batch
+        :param state: unused (no recurrent state)
+        :param episode_start: unused
+        :param deterministic: return ``μ_θ(s)``; otherwise sample the target policy
+        :return: clipped actions and ``state``
+        """
+        if isinstance(observation, tuple) and len(observation) == 2 and isinstance(observation[1], dict):
+            raise ValueError(
+                "You passed a tuple to predict() instead of an observation: with the Gymnasium API, "
+                "use `obs, info = env.reset()` and pass `obs`."
+            )
+        observation = np.asarray(observation)
+        vectorized = is_vectorized_observation(observation, self.observation_space)
+        actions = self.act(observation.reshape(-1, *self.observation_space.shape), deterministic)
+        actions = actions.astype(self.action_space.dtype).reshape(-1, *self.action_space.shape)
+        return (actions if vectorized else actions[0]), state
+
+    def _predict(self, observation: PyTorchObs, deterministic: bool = False) -> th.Tensor:
+        actions = self.act(
+            observation.detach().cpu().numpy().reshape(-1, *self.observation_space.shape), deterministic
+        )
+        return th.as_tensor(actions)
+
+    def forward(self, observation: th.Tensor, deterministic: bool = True) -> th.Tensor:
+        """:return: clipped actions for a batch of observations, as a tensor"""
+        return self._predict(observation, deterministic)
+
+    # ------------------------------------------------------------------ the gradient estimator
+
+    @abstractmethod
+    def compatible_features(self, phi: np.ndarray, actions: np.ndarray, mean: np.ndarray) -> np.ndarray:
+        """
+        :param phi: policy features ``(T, n)``
+        :param actions: the behaviour actions (unclipped) ``(T, m)``
+        :param mean: ``μ_θ(s)`` at the parameters being evaluated ``(T, m)``
+        :return: compatible features ``(T, n·m)``
+        """
+
+    @abstractmethod
+    def gradient(
+        self, phi: np.ndarray, compatible: np.ndarray, w: np.ndarray, sample_weights: np.ndarray | None
+    ) -> np.ndarray:
+        """
+        :return: the policy-gradient estimate ``g`` given the critic's compatible weights ``w``
+        """
+
+    def importance_weights(
+        self, actions: np.ndarray, mean: np.ndarray, behaviour_mean: np.ndarray, behaviour_std: float
+    ) -> np.ndarray | None:
+        """
+        :return: ``ρ_t = π_θ(a_t|s_t) / β(a_t|s_t)``, or ``None`` where no correction is needed
+        """
+        return None
+
+    def fit_critic(
+        self,
+        phi: np.ndarray,
+        psi: np.ndarray,
+        next_psi: np.ndarray,
+        rewards: np.ndarray,
+        actions: np.ndarray,
+        behaviour_mean: np.ndarray,
+        behaviour_std: float,
+        theta: np.ndarray | None = None,
+    ) -> tuple[CriticFit, np.ndarray]:
+        """
+        Fit the LSTD-Q critic on a batch for the policy with parameters ``theta`` and return the
+        gradient estimate there.
+
+        :param phi: ``φ(s_t)``, ``(T, n)``
+        :param psi: ``ψ(s_t)``
+        :param next_psi: ``ψ(s_{t+1})``, zero rows at true terminal states
+        :param rewards: ``(T,)``
+        :param actions: behaviour actions, unclipped, ``(T, m)``
+        :param behaviour_mean: the behaviour policy's means at collection time
+        :param behaviour_std: the behaviour policy's standard deviation
+        :param theta: the parameters to evaluate (default: the current θ)
+        :return: the critic fit and ``g``
+        """
+        mean = self.mean_actions(phi, theta)
+        compatible = self.compatible_features(phi, actions, mean)
+        rho = self.importance_weights(actions, mean, behaviour_mean, behaviour_std)
+        fit = self.critic.fit(compatible, psi, next_psi, rewards, rho)
+        return fit, self.gradient(phi, compatible, fit.compatible_weights, rho)

@@ -1,0 +1,94 @@
+"""Deterministic policy gradient algorithms (Silver et al. 2014; Islam 2015, §2.5.2, §2.10, §2.12.2)."""
+
+from __future__ import annotations
+
+from typing import Any, ClassVar
+
+from stable_baselines3.common.policies import BasePolicy
+
+from sb3_dpg.common.base_class import LinearPolicyGradient
+from sb3_dpg.dpg.policies import LinearDeterministicPolicy
+
+
+class DPG(LinearPolicyGradient):
+    """
+    Off-policy deterministic actor-critic with an LSTD-Q critic on compatible features (COPDAC-LSTD):
+    data from ``β = N(μ_θ(s), σ_β² I)``, gradient ``g = M̂_μ w`` (Silver et al. 2014; Islam 2015,
+    eq. 2.14-2.15). No importance weights: the deterministic gradient integrates over states only.
+
+    ``behaviour_std = 0`` collects with the deterministic policy itself: the compatible features
+    vanish, so the critic sees no action-dependence and θ does not move (the thesis's σ = 0 case).
+
+    :param policy: ``"LinearPolicy"`` (:class:`LinearDeterministicPolicy`), or the env
+    :param env: the environment or its id
+    :param step_rule: the step rule (default ``"decay"``, ``a/(t+b)``)
+    :param step_rule_kwargs: its keyword arguments
+    :param direction: ``"vanilla"`` (``d = g``) or ``"natural"`` (``d = w``)
+    :param behaviour_std: ``σ_β`` of the Gaussian exploration noise
+    :param kwargs: see :class:`~sb3_dpg.common.base_class.LinearPolicyGradient`
+    """
+
+    policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {"LinearPolicy": LinearDeterministicPolicy}
+
+    def __init__(
+        self,
+        policy: Any = "LinearPolicy",
+        env: Any = None,
+        step_rule: Any = "decay",
+        step_rule_kwargs: dict[str, Any] | None = None,
+        direction: str = "vanilla",
+        behaviour_std: float = 0.3,
+        **kwargs: Any,
+    ) -> None:
+        if behaviour_std is None:
+            raise ValueError("DPG needs a behaviour_std (σ_β >= 0): its target policy is deterministic")
+        super().__init__(
+            policy,
+            env,
+            step_rule=step_rule,
+            step_rule_kwargs=step_rule_kwargs,
+            direction=direction,
+            behaviour_std=behaviour_std,
+            **kwargs,
+        )
+
+
+class NDPG(DPG):
+    """
+    Natural DPG: the update direction is the critic's compatible weights ``w = M̂_μ⁻¹ g``
+    (Silver et al. 2014, §4.4; Islam 2015, eq. 2.31-2.33). See :class:`DPG` for the parameters.
+    """
+
+    def __init__(
+        self, policy: Any = "LinearPolicy", env: Any = None, direction: str = "natural", **kwargs: Any
+    ) -> None:
+        super().__init__(policy, env, direction=direction, **kwargs)
+
+
+class ADPG(DPG):
+    """
+    DPG with Matsubara's adaptive step ``Δθ = (c/√t) g / (gᵀg)`` (Islam 2015, eq. 2.23-2.24).
+    See :class:`DPG` for the parameters; ``step_rule_kwargs=dict(c=...)`` sets ``c``.
+    """
+
+    def __init__(
+        self, policy: Any = "LinearPolicy", env: Any = None, step_rule: Any = "adaptive", **kwargs: Any
+    ) -> None:
+        super().__init__(policy, env, step_rule=step_rule, **kwargs)
+
+
+class ANDPG(DPG):
+    """
+    Adaptive natural DPG: ``Δθ = (c/√t) w / (gᵀw)`` (Islam 2015, eq. 2.25-2.26).
+    See :class:`DPG` for the parameters.
+    """
+
+    def __init__(
+        self,
+        policy: Any = "LinearPolicy",
+        env: Any = None,
+        step_rule: Any = "adaptive",
+        direction: str = "natural",
+        **kwargs: Any,
+    ) -> None:
+        super().__init__(policy, env, step_rule=step_rule, direction=direction, **kwargs)

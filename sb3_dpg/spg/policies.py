@@ -1,0 +1,72 @@
+"""The linear Gaussian policy of SPG (Degris et al. 2012; Islam 2015, §2.5.1, eq. 3.1)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+
+from sb3_dpg.common.policies import LinearPolicy
+
+
+class LinearGaussianPolicy(LinearPolicy):
+    """
+    ``π_θ(a|s) = N(Θᵀφ(s), σ² I)`` with a fixed ``σ`` (Islam 2015, eq. 3.1). Its compatible
+    features are the score ``∇_θ log π_θ(a|s) = ((a - μ_θ(s)) / σ²) ⊗ φ(s)``; the gradient is
+    ``g = F̂ w`` with the importance-weighted Fisher estimate ``F̂ = (1/T) Σ ρ ψ_π ψ_πᵀ``, whose
+    natural direction is ``w`` (eq. 2.27-2.30).
+
+    :param observation_space: a flat Box
+    :param action_space: a flat, bounded Box
+    :param lr_schedule: unused (SB3 signature)
+    :param std: ``σ``, the policy's standard deviation, > 0
+    :param max_importance_weight: ``ρ_max``, the clip on importance weights
+    :param kwargs: see :class:`~sb3_dpg.common.policies.LinearPolicy`
+    """
+
+    def __init__(
+        self,
+        observation_space: spaces.Space,
+        action_space: spaces.Space,
+        lr_schedule: Any = None,
+        std: float = 0.5,
+        max_importance_weight: float = 10.0,
+        **kwargs: Any,
+    ) -> None:
+        if not (np.isfinite(std) and std > 0):
+            raise ValueError(f"The Gaussian policy's std (policy_std) must be > 0, got {std}")
+        if not max_importance_weight > 0:
+            raise ValueError(f"max_importance_weight must be > 0, got {max_importance_weight}")
+        super().__init__(observation_space, action_space, lr_schedule, **kwargs)
+        self.std = float(std)
+        self.max_importance_weight = float(max_importance_weight)
+        self._constructor_kwargs.update(std=std, max_importance_weight=max_importance_weight)
+
+    def sample_target(self, mean: np.ndarray, rng: Any) -> np.ndarray:
+        return mean + self.std * rng.standard_normal(mean.shape)
+
+    def compatible_features(self, phi: np.ndarray, actions: np.ndarray, mean: np.ndarray) -> np.ndarray:
+        score = (actions - mean) / self.std**2
+        return (score[:, :, None] * phi[:, None, :]).reshape(len(phi), self.n_params)
+
+    def gradient(
+        self, phi: np.ndarray, compatible: np.ndarray, w: np.ndarray, sample_weights: np.ndarray | None
+    ) -> np.ndarray:
+        projection = compatible @ w
+        if sample_weights is not None:
+            projection = projection * sample_weights
+        return compatible.T @ projection / len(phi)
+
+    def importance_weights(
+        self, actions: np.ndarray, mean: np.ndarray, behaviour_mean: np.ndarray, behaviour_std: float
+    ) -> np.ndarray | None:
+        if behaviour_std == self.std and np.array_equal(mean, behaviour_mean):
+            return None  # on-policy: ρ ≡ 1
+        log_target = -0.5 * np.sum(((actions - mean) / self.std) ** 2, axis=1) - self.action_dim * np.log(
+            self.std
+        )
+        log_behaviour = -0.5 * np.sum(
+            ((actions - behaviour_mean) / behaviour_std) ** 2, axis=1
+        ) - self.action_dim * np.log(behaviour_std)
+        return np.minimum(np.exp(np.minimum(log_target - log_behaviour, 50.0)), self.max_importance_weight)

@@ -1,0 +1,1 @@
+"""rl-zoo hyperparameter files for the sb3-dpg algorithms."""
