@@ -32,19 +32,20 @@ class BatchMDP(gym.Env[np.ndarray, np.ndarray], abc.ABC):
 
     #: Episode length used by the thesis, and ``max_episode_steps`` at registration.
     horizon: ClassVar[int]
-    metadata: ClassVar[dict[str, Any]] = {"render_modes": []}
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array"], "render_fps": 10}
 
     observation_space: spaces.Box
     action_space: spaces.Box
 
-    def __init__(self) -> None:
+    def __init__(self, render_mode: str | None = None) -> None:
         super().__init__()
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode must be None or one of {self.metadata['render_modes']}, got {render_mode!r}")
+        self.render_mode = render_mode
         # Kept as a batch of one, so that ``step`` hands it to ``batch_step`` without reshaping.
         self._states: np.ndarray | None = None
 
-    def _init_spaces(
-        self, obs_low: np.ndarray, obs_high: np.ndarray, act_low: np.ndarray, act_high: np.ndarray
-    ) -> None:
+    def _init_spaces(self, obs_low: np.ndarray, obs_high: np.ndarray, act_low: np.ndarray, act_high: np.ndarray) -> None:
         """
         Build the float32 spaces and cache the float64 action bounds used for clipping.
 
@@ -148,9 +149,7 @@ class BatchMDP(gym.Env[np.ndarray, np.ndarray], abc.ABC):
         """The current float64 state (a copy), or None before the first ``reset``."""
         return None if self._states is None else self._states[0].copy()
 
-    def reset(
-        self, *, seed: int | None = None, options: dict[str, Any] | None = None
-    ) -> tuple[np.ndarray, dict[str, Any]]:
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict[str, Any]]:
         """
         Start an episode from the start distribution.
 
@@ -177,6 +176,26 @@ class BatchMDP(gym.Env[np.ndarray, np.ndarray], abc.ABC):
         )
         self._states = next_states
         return self.observe(next_states)[0], float(rewards[0]), bool(terminated[0]), False, {}
+
+    def render(self) -> np.ndarray | None:
+        """
+        Draw the state as a picture: a marker at the state's place in the observation box
+        (a strip for one dimension, a square for two).
+
+        :return: an ``(H, W, 3)`` uint8 image with ``render_mode="rgb_array"``, else None.
+        """
+        if self.render_mode != "rgb_array":
+            return None
+        height, width = (32, 256) if self.obs_dim == 1 else (160, 160)
+        image = np.full((height, width, 3), 255, dtype=np.uint8)
+        if self._states is None:
+            return image
+        low, high = self.observation_space.low, self.observation_space.high
+        place = (self._states[0] - low) / (high - low)
+        col = int(np.clip(place[0], 0.0, 1.0) * (width - 1))
+        row = height // 2 if self.obs_dim == 1 else int((1.0 - np.clip(place[1], 0.0, 1.0)) * (height - 1))
+        image[max(row - 3, 0) : row + 4, max(col - 3, 0) : col + 4] = (200, 30, 30)
+        return image
 
 
 def _check_finite(name: str, value: Any) -> np.ndarray:

@@ -54,6 +54,7 @@ class CartPoleMDP(BatchMDP):
     :param dt: Euler time step (s).
     :param max_force: Bound of the force ``u`` (N).
     :param max_speed: Bound of the angular velocity ``θ̇`` (rad/s).
+    :param render_mode: ``None`` or ``"rgb_array"`` (a picture of the phase-space point).
     """
 
     horizon: ClassVar[int] = 100
@@ -68,8 +69,9 @@ class CartPoleMDP(BatchMDP):
         dt: float = 0.1,
         max_force: float = 50.0,
         max_speed: float = 10.0,
+        render_mode: str | None = None,
     ) -> None:
-        super().__init__()
+        super().__init__(render_mode)
         self.pole_mass = _check_positive("pole_mass", pole_mass)
         self.cart_mass = _check_positive("cart_mass", cart_mass)
         self.pole_length = _check_positive("pole_length", pole_length)
@@ -136,7 +138,5 @@ class CartPoleMDP(BatchMDP):
         theta_ddot = self.angular_acceleration(states, actions[:, 0])
         next_states = np.empty_like(states)
         next_states[:, 0] = wrap_angle(states[:, 0] + self.dt * states[:, 1])
-        next_states[:, 1] = np.minimum(
-            np.maximum(states[:, 1] + self.dt * theta_ddot, -self.max_speed), self.max_speed
-        )
+        next_states[:, 1] = np.minimum(np.maximum(states[:, 1] + self.dt * theta_ddot, -self.max_speed), self.max_speed)
         return next_states

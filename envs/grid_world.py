@@ -33,6 +33,7 @@ class GridWorldMDP(BatchMDP):
     :param noise_std: Standard deviation of the move noise per coordinate (0: deterministic).
     :param start_std: Standard deviation of the start state around the origin.
     :param bound: Half-width of the square state box.
+    :param render_mode: ``None`` or ``"rgb_array"`` (a picture of where the state is).
     """
 
     horizon: ClassVar[int] = 50
@@ -46,8 +47,9 @@ class GridWorldMDP(BatchMDP):
         noise_std: float = 0.02,
         start_std: float = 0.1,
         bound: float = 4.0,
+        render_mode: str | None = None,
     ) -> None:
-        super().__init__()
+        super().__init__(render_mode)
         goal_arr = _check_finite("goal", goal)
         if goal_arr.shape != (2,):
             raise ValueError(f"goal must be a 2-D point, got {goal!r}")

@@ -33,6 +33,7 @@ class ToyMDP(BatchMDP):
     :param noise_std: Standard deviation of the transition noise (0 makes it deterministic).
     :param start_std: Standard deviation of the start state around 0.
     :param bound: Half-width of the state interval.
+    :param render_mode: ``None`` or ``"rgb_array"`` (a picture of where the state is).
     """
 
     horizon: ClassVar[int] = 20
@@ -46,8 +47,9 @@ class ToyMDP(BatchMDP):
         noise_std: float = 0.02,
         start_std: float = 0.1,
         bound: float = 4.0,
+        render_mode: str | None = None,
     ) -> None:
-        super().__init__()
+        super().__init__(render_mode)
         goal_arr = _check_finite("goal", goal)
         if goal_arr.ndim != 0:
             raise ValueError(f"goal must be a scalar, got {goal!r}")

@@ -8,7 +8,6 @@ Importing the package also registers the thesis's MDPs with Gymnasium.
 """
 
 import sb3_dpg_envs  # noqa: F401  (registers ToyMDP-v0, GridWorldMDP-v0, CartPoleMDP-v0)
-
 from sb3_dpg.common.features import CallableFeatures, FeatureMap, LinearFeatures, RBFFeatures
 from sb3_dpg.common.step_rules import (
     AdaptiveInitialSchedule,

@@ -11,13 +11,14 @@ import warnings
 import gymnasium as gym
 import numpy as np
 import pytest
-import sb3_dpg_envs
 from gymnasium.utils.env_checker import check_env as gym_check_env
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+import sb3_dpg_envs
 from sb3_dpg_envs import THESIS_ENV_IDS, BatchMDP, CartPoleMDP, GridWorldMDP, ToyMDP
 from sb3_dpg_envs.cart_pole import wrap_angle
-from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 HORIZONS = {"ToyMDP-v0": 20, "ToyMDPNoBlobs-v0": 20, "GridWorldMDP-v0": 50, "CartPoleMDP-v0": 100}
 ASYMMETRIC_ACTIONS = {"GridWorldMDP-v0", "CartPoleMDP-v0"}
@@ -210,9 +211,7 @@ def test_toy_reward_hand_computed() -> None:
     np.testing.assert_allclose(no_blobs.reward(s, np.zeros((4, 1))), np.exp(-np.abs(s[:, 0] - 3.0)))
 
     code_weights = ToyMDP(blob_weights=(0.3, 0.2, 0.2))
-    assert code_weights.reward(np.zeros((1, 1)), np.zeros((1, 1)))[0] == pytest.approx(
-        toy_reward_at_zero((0.3, 0.2, 0.2))
-    )
+    assert code_weights.reward(np.zeros((1, 1)), np.zeros((1, 1)))[0] == pytest.approx(toy_reward_at_zero((0.3, 0.2, 0.2)))
 
 
 def test_toy_discounted_return_of_staying_at_zero() -> None:
@@ -325,9 +324,7 @@ def test_cart_pole_euler_step(theta: float, theta_dot: float, u: float) -> None:
     alpha = 1.0 / (m + big_m)
     force = np.clip(u, -50.0, 50.0)
     theta_ddot = (
-        g * np.sin(theta)
-        - alpha * m * length * theta_dot**2 * np.sin(2 * theta) / 2
-        - alpha * np.cos(theta) * force
+        g * np.sin(theta) - alpha * m * length * theta_dot**2 * np.sin(2 * theta) / 2 - alpha * np.cos(theta) * force
     ) / (4 * length / 3 - alpha * m * length * np.cos(theta) ** 2)
     new_theta = (theta + dt * theta_dot + np.pi) % (2 * np.pi) - np.pi
     new_theta_dot = np.clip(theta_dot + dt * theta_ddot, -10.0, 10.0)
@@ -396,9 +393,7 @@ def test_observations_stay_in_space(env_id: str, seed: int, actions: list[float]
     data=st.data(),
     actions=st.lists(st.floats(allow_nan=False, allow_infinity=True), min_size=1, max_size=16),
 )
-def test_batch_step_from_any_state_stays_in_space(
-    env_id: str, data: st.DataObject, actions: list[float]
-) -> None:
+def test_batch_step_from_any_state_stays_in_space(env_id: str, data: st.DataObject, actions: list[float]) -> None:
     env = make_unwrapped(env_id)
     low = env.observation_space.low.astype(np.float64)
     high = env.observation_space.high.astype(np.float64)
@@ -407,14 +402,9 @@ def test_batch_step_from_any_state_stays_in_space(
     else:
         low, high = -np.full(env.obs_dim, env.bound), np.full(env.obs_dim, env.bound)
     states = np.array(
-        [
-            [data.draw(st.floats(low[d], high[d]), label=f"s{d}") for d in range(env.obs_dim)]
-            for _ in range(len(actions))
-        ]
+        [[data.draw(st.floats(low[d], high[d]), label=f"s{d}") for d in range(env.obs_dim)] for _ in range(len(actions))]
     )
-    next_states, rewards, terminated = env.batch_step(
-        states, np.array(actions)[:, None], np.random.default_rng(0)
-    )
+    next_states, rewards, terminated = env.batch_step(states, np.array(actions)[:, None], np.random.default_rng(0))
     assert all(env.observation_space.contains(o) for o in env.observe(next_states))
     assert np.all(next_states >= low) and np.all(next_states <= high)
     assert np.all(np.isfinite(rewards)) and not terminated.any()

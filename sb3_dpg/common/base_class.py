@@ -53,12 +53,14 @@ class LinearPolicyGradient(BaseAlgorithm):
     :param env: the environment or its registered id
     :param step_rule: a name of :func:`~sb3_dpg.common.step_rules.make_step_rule`
         (``"decay"``, ``"adaptive"``, ``"momentum"``, ``"nesterov"``, ...), a ``StepRule`` or a float
-    :param step_rule_kwargs: keyword arguments of the step rule
+    :param step_rule_kwargs: keyword arguments of the step rule (for ``"decay"``, missing ``a``/``b``
+        come from the class's ``default_decay``)
     :param direction: ``"vanilla"`` (``d = g``) or ``"natural"`` (``d = w``)
     :param n_episodes: episodes per trial (counted over all envs); default 1
     :param n_steps: steps per env per trial, instead of ``n_episodes``
     :param gamma: discount factor
-    :param behaviour_std: ``σ_β``, the standard deviation of the Gaussian behaviour noise
+    :param behaviour_std: ``σ_β``, the standard deviation of the Gaussian behaviour noise, in the
+        policy's normalised action units (half-widths of the action box)
     :param critic_ridge: ridge term ``λ`` of LSTD-Q
     :param critic_forgetting: forgetting factor ``κ`` for critic statistics kept across trials
     :param critic_recursive: Sherman-Morrison critic updates instead of one solve per trial
@@ -77,7 +79,8 @@ class LinearPolicyGradient(BaseAlgorithm):
     """
 
     policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {}
-    default_policy: ClassVar[type[LinearPolicy]]
+    #: ``a`` and ``b`` of the ``"decay"`` rule when not given (tuned per class on the Toy MDP).
+    default_decay: ClassVar[dict[str, float]] = {"a": 1.0, "b": 10.0}
     policy: LinearPolicy
 
     def __init__(
@@ -91,8 +94,8 @@ class LinearPolicyGradient(BaseAlgorithm):
         n_steps: int | None = None,
         gamma: float = 0.99,
         behaviour_std: float | None = 0.3,
-        critic_ridge: float = 1e-3,
-        critic_forgetting: float = 0.0,
+        critic_ridge: float = 0.03,
+        critic_forgetting: float = 0.9,
         critic_recursive: bool = False,
         eval_env: GymEnv | str | None = None,
         eval_freq: int = 1,
@@ -136,6 +139,8 @@ class LinearPolicyGradient(BaseAlgorithm):
         )
         if self.env is not None:
             self._check_spaces(self.observation_space, self.action_space)
+        if isinstance(step_rule, str) and step_rule == "decay":
+            step_rule_kwargs = {**self.default_decay, **(step_rule_kwargs or {})}
         self.step_rule = make_step_rule(step_rule, **(step_rule_kwargs or {}))
         self.step_rule_kwargs = step_rule_kwargs
         self.direction = direction
@@ -221,9 +226,7 @@ class LinearPolicyGradient(BaseAlgorithm):
         self.policy = self.policy_class(  # type: ignore[assignment]
             self.observation_space, self.action_space, None, **{**self._policy_kwargs(), **self.policy_kwargs}
         )
-        self._trial_buffer = TrialBuffer(
-            self.policy.n_features, self.policy.value_map.n_features, self.policy.action_dim
-        )
+        self._trial_buffer = TrialBuffer(self.policy.n_features, self.policy.value_map.n_features, self.policy.action_dim)
         self._last_features: tuple[np.ndarray, np.ndarray] | None = None
         self._warned_no_eval = False
 
@@ -333,7 +336,7 @@ class LinearPolicyGradient(BaseAlgorithm):
         while True:
             mean = phi @ weights_t
             actions = mean + sigma * rng.standard_normal(mean.shape) if sigma > 0 else mean
-            new_obs, rewards, dones, infos = env.step(policy.clip_actions(actions))
+            new_obs, rewards, dones, infos = env.step(policy.to_env_actions(actions))
             self.num_timesteps += env.num_envs
             steps += 1
             callback.update_locals(locals())
@@ -357,9 +360,7 @@ class LinearPolicyGradient(BaseAlgorithm):
         callback.on_rollout_end()
         return True
 
-    def _bootstrap_features(
-        self, new_psi: np.ndarray, dones: np.ndarray, infos: list[dict[str, Any]]
-    ) -> np.ndarray:
+    def _bootstrap_features(self, new_psi: np.ndarray, dones: np.ndarray, infos: list[dict[str, Any]]) -> np.ndarray:
         # A finished env has already been reset: its row of new_psi belongs to the next episode.
         # A time-limit cut-off bootstraps from the terminal observation; a true terminal state does not.
         next_psi = new_psi.copy()
@@ -373,11 +374,7 @@ class LinearPolicyGradient(BaseAlgorithm):
         return next_psi
 
     def _check_finite(self, batch: TrialBatch) -> bool:
-        if (
-            np.all(np.isfinite(batch.rewards))
-            and np.all(np.isfinite(batch.phi))
-            and np.all(np.isfinite(batch.next_psi))
-        ):
+        if np.all(np.isfinite(batch.rewards)) and np.all(np.isfinite(batch.phi)) and np.all(np.isfinite(batch.next_psi)):
             return True
         what = "reward" if not np.all(np.isfinite(batch.rewards)) else "observation"
         message = (

@@ -82,7 +82,7 @@ class RBFFeatures(FeatureMap):
                 raise ValueError(f"n_centres must be >= 1 per dimension, got {n_centres}")
             axes = [
                 np.linspace(lo, hi, k) if k > 1 else np.array([(lo + hi) / 2])
-                for lo, hi, k in zip(low, high, counts)
+                for lo, hi, k in zip(low, high, counts, strict=True)
             ]
             centres = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, dim)
             spacing = (high - low) / np.maximum(counts - 1, 1)
@@ -224,13 +224,9 @@ def make_feature_map(
         return LinearFeatures(obs_dim, **kwargs)
     if callable(spec):
         if "n_features" not in kwargs:
-            raise ValueError(
-                "A callable feature map needs its output width: pass features_kwargs=dict(n_features=...)"
-            )
+            raise ValueError("A callable feature map needs its output width: pass features_kwargs=dict(n_features=...)")
         return CallableFeatures(spec, **kwargs)
-    raise ValueError(
-        f"Unknown feature map {spec!r}: use 'rbf', 'linear', a FeatureMap instance or a callable"
-    )
+    raise ValueError(f"Unknown feature map {spec!r}: use 'rbf', 'linear', a FeatureMap instance or a callable")
 
 
 def check_observation_space(observation_space: spaces.Space) -> None:

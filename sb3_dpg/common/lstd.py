@@ -178,7 +178,7 @@ class LSTDQCritic:
             A, b, A_inv = (array.copy() for array in self._carry)
         targets = features.copy()
         targets[:, self.n_compatible :] -= self.gamma * next_value
-        for u, v in zip(weighted, targets):
+        for u, v in zip(weighted, targets, strict=True):
             # Sherman-Morrison: (A + u vᵀ)⁻¹ = A⁻¹ - A⁻¹u vᵀA⁻¹ / (1 + vᵀA⁻¹u)
             Au = A_inv @ u
             vA = v @ A_inv
@@ -194,9 +194,7 @@ class LSTDQCritic:
         fallback = not np.all(np.isfinite(solution))
         if fallback:
             solution = self._least_squares(A + self.ridge * np.eye(size), b)
-        return self._finish(
-            solution, float(np.abs(A_inv).sum(axis=0).max() * np.abs(A).sum(axis=0).max()), fallback
-        )
+        return self._finish(solution, float(np.abs(A_inv).sum(axis=0).max() * np.abs(A).sum(axis=0).max()), fallback)
 
     def _finish(self, solution: np.ndarray, condition_number: float, fallback: bool) -> CriticFit:
         self.weights[...] = solution

@@ -31,9 +31,7 @@ def check_action_space(action_space: spaces.Space) -> None:
     if len(action_space.shape) != 1:
         raise ValueError(f"Only flat (1-D) Box action spaces are supported, got shape {action_space.shape}")
     if not (np.all(np.isfinite(action_space.low)) and np.all(np.isfinite(action_space.high))):
-        raise ValueError(
-            f"The action space {action_space} must have finite bounds (actions are clipped to it)"
-        )
+        raise ValueError(f"The action space {action_space} must have finite bounds (actions are clipped to it)")
 
 
 class LinearPolicy(BasePolicy):
@@ -71,8 +69,8 @@ class LinearPolicy(BasePolicy):
         value_features_kwargs: dict[str, Any] | None = None,
         init_scale: float = 0.0,
         gamma: float = 0.99,
-        critic_ridge: float = 1e-3,
-        critic_forgetting: float = 0.0,
+        critic_ridge: float = 0.03,
+        critic_forgetting: float = 0.9,
         critic_recursive: bool = False,
         seed: int | None = None,
     ) -> None:
@@ -82,26 +80,19 @@ class LinearPolicy(BasePolicy):
         if not init_scale >= 0:
             raise ValueError(f"init_scale must be >= 0, got {init_scale}")
         rng = np.random.default_rng(seed)
-        self.feature_map: FeatureMap = make_feature_map(
-            features, observation_space, rng, **(features_kwargs or {})
-        )
+        self.feature_map: FeatureMap = make_feature_map(features, observation_space, rng, **(features_kwargs or {}))
         if value_features is None:
             self.value_map: FeatureMap = WithBias(self.feature_map)
         else:
-            self.value_map = make_feature_map(
-                value_features, observation_space, rng, **(value_features_kwargs or {})
-            )
+            self.value_map = make_feature_map(value_features, observation_space, rng, **(value_features_kwargs or {}))
         self._value_extends_policy = value_features is None
         self.n_features = self.feature_map.n_features
         self.action_dim = int(action_space.shape[0])
         self.n_params = self.n_features * self.action_dim
-        self.action_low = action_space.low.astype(np.float64)
-        self.action_high = action_space.high.astype(np.float64)
-        self.theta = (
-            rng.uniform(-init_scale, init_scale, size=self.n_params)
-            if init_scale > 0
-            else np.zeros(self.n_params)
-        )
+        low, high = action_space.low.astype(np.float64), action_space.high.astype(np.float64)
+        self.action_centre = (high + low) / 2
+        self.action_half_width = (high - low) / 2
+        self.theta = rng.uniform(-init_scale, init_scale, size=self.n_params) if init_scale > 0 else np.zeros(self.n_params)
         self.critic = LSTDQCritic(
             self.n_params,
             self.value_map.n_features,
@@ -167,20 +158,23 @@ class LinearPolicy(BasePolicy):
         theta = self.theta if theta is None else theta
         return phi @ theta.reshape(self.action_dim, self.n_features).T
 
-    def clip_actions(self, actions: np.ndarray) -> np.ndarray:
-        """:return: actions clipped to the action box"""
-        return np.clip(actions, self.action_low, self.action_high)
+    def to_env_actions(self, actions: np.ndarray) -> np.ndarray:
+        """
+        :param actions: policy actions in the normalised box ``[-1, 1]^m`` (may lie outside it)
+        :return: the env's actions: clipped to ``[-1, 1]`` and mapped affinely onto the action box
+        """
+        return self.action_centre + self.action_half_width * np.clip(actions, -1.0, 1.0)
 
     def act(self, observations: np.ndarray, deterministic: bool = True) -> np.ndarray:
         """
         :param observations: ``(N, obs_dim)``
         :param deterministic: return the mean; otherwise sample the policy's own distribution
-        :return: clipped actions ``(N, action_dim)``
+        :return: env actions ``(N, action_dim)``, inside the action box
         """
         mean = self.feature_map(observations) @ self.weight_matrix.T
         if not deterministic:
             mean = self.sample_target(mean, np.random)
-        return self.clip_actions(mean)
+        return self.to_env_actions(mean)
 
     def sample_target(self, mean: np.ndarray, rng: Any) -> np.ndarray:
         """
@@ -219,9 +213,7 @@ class LinearPolicy(BasePolicy):
         return (actions if vectorized else actions[0]), state
 
     def _predict(self, observation: PyTorchObs, deterministic: bool = False) -> th.Tensor:
-        actions = self.act(
-            observation.detach().cpu().numpy().reshape(-1, *self.observation_space.shape), deterministic
-        )
+        actions = self.act(observation.detach().cpu().numpy().reshape(-1, *self.observation_space.shape), deterministic)
         return th.as_tensor(actions)
 
     def forward(self, observation: th.Tensor, deterministic: bool = True) -> th.Tensor:

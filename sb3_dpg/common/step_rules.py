@@ -195,9 +195,7 @@ def make_schedule(schedule: str | float | StepSchedule, **kwargs: Any) -> StepSc
     if isinstance(schedule, (int, float)) and not isinstance(schedule, bool):
         return ConstantSchedule(float(schedule))
     if schedule not in SCHEDULES:
-        raise ValueError(
-            f"Unknown schedule {schedule!r}; choose one of {sorted(SCHEDULES)} or pass a StepSchedule"
-        )
+        raise ValueError(f"Unknown schedule {schedule!r}; choose one of {sorted(SCHEDULES)} or pass a StepSchedule")
     return SCHEDULES[schedule](**kwargs)
 
 
@@ -302,10 +300,10 @@ class AdaptiveStep(StepRule):
 
     def __init__(
         self,
-        c: float = 1.0,
+        c: float = 0.05,
         form: str = "linear",
         min_denominator: float = 1e-8,
-        max_step_norm: float | None = 10.0,
+        max_step_norm: float | None = 0.5,
         schedule: StepSchedule | None = None,
     ) -> None:
         super().__init__(max_step_norm)
@@ -341,9 +339,7 @@ class ClassicalMomentum(StepRule):
 
     lookahead = False
 
-    def __init__(
-        self, schedule: StepSchedule, momentum: float = 0.99, max_step_norm: float | None = None
-    ) -> None:
+    def __init__(self, schedule: StepSchedule, momentum: float = 0.99, max_step_norm: float | None = None) -> None:
         super().__init__(max_step_norm)
         if not 0.0 <= momentum < 1.0:
             raise ValueError(f"momentum must be in [0, 1), got {momentum}")
@@ -422,9 +418,7 @@ def make_step_rule(step_rule: str | StepRule | StepSchedule | float = "decay", *
         return copy.deepcopy(step_rule)
     kwargs = dict(kwargs)
     max_step_norm = kwargs.pop("max_step_norm", None)
-    if isinstance(step_rule, StepSchedule) or (
-        isinstance(step_rule, (int, float)) and not isinstance(step_rule, bool)
-    ):
+    if isinstance(step_rule, StepSchedule) or (isinstance(step_rule, (int, float)) and not isinstance(step_rule, bool)):
         return GradientAscent(make_schedule(copy.deepcopy(step_rule), **kwargs), max_step_norm)
     if step_rule == "adaptive":
         if max_step_norm is not None:
@@ -439,6 +433,4 @@ def make_step_rule(step_rule: str | StepRule | StepSchedule | float = "decay", *
         return rule_class(make_schedule(schedule, **kwargs), momentum=momentum, max_step_norm=max_step_norm)
     if step_rule in ("constant", "decay", "modified", "adaptive_initial"):
         return GradientAscent(make_schedule(step_rule, **kwargs), max_step_norm)
-    raise ValueError(
-        f"Unknown step_rule {step_rule!r}; choose one of {list(STEP_RULES)} or pass a StepRule instance"
-    )
+    raise ValueError(f"Unknown step_rule {step_rule!r}; choose one of {list(STEP_RULES)} or pass a StepRule instance")

@@ -29,6 +29,7 @@ class DPG(LinearPolicyGradient):
     """
 
     policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {"LinearPolicy": LinearDeterministicPolicy}
+    default_decay: ClassVar[dict[str, float]] = {"a": 5.0, "b": 50.0}
 
     def __init__(
         self,
@@ -37,7 +38,7 @@ class DPG(LinearPolicyGradient):
         step_rule: Any = "decay",
         step_rule_kwargs: dict[str, Any] | None = None,
         direction: str = "vanilla",
-        behaviour_std: float = 0.3,
+        behaviour_std: float = 0.4,
         **kwargs: Any,
     ) -> None:
         if behaviour_std is None:
@@ -59,9 +60,9 @@ class NDPG(DPG):
     (Silver et al. 2014, §4.4; Islam 2015, eq. 2.31-2.33). See :class:`DPG` for the parameters.
     """
 
-    def __init__(
-        self, policy: Any = "LinearPolicy", env: Any = None, direction: str = "natural", **kwargs: Any
-    ) -> None:
+    default_decay: ClassVar[dict[str, float]] = {"a": 0.5, "b": 20.0}
+
+    def __init__(self, policy: Any = "LinearPolicy", env: Any = None, direction: str = "natural", **kwargs: Any) -> None:
         super().__init__(policy, env, direction=direction, **kwargs)
 
 
@@ -71,9 +72,7 @@ class ADPG(DPG):
     See :class:`DPG` for the parameters; ``step_rule_kwargs=dict(c=...)`` sets ``c``.
     """
 
-    def __init__(
-        self, policy: Any = "LinearPolicy", env: Any = None, step_rule: Any = "adaptive", **kwargs: Any
-    ) -> None:
+    def __init__(self, policy: Any = "LinearPolicy", env: Any = None, step_rule: Any = "adaptive", **kwargs: Any) -> None:
         super().__init__(policy, env, step_rule=step_rule, **kwargs)
 
 

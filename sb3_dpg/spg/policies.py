@@ -63,10 +63,8 @@ class LinearGaussianPolicy(LinearPolicy):
     ) -> np.ndarray | None:
         if behaviour_std == self.std and np.array_equal(mean, behaviour_mean):
             return None  # on-policy: ρ ≡ 1
-        log_target = -0.5 * np.sum(((actions - mean) / self.std) ** 2, axis=1) - self.action_dim * np.log(
-            self.std
+        log_target = -0.5 * np.sum(((actions - mean) / self.std) ** 2, axis=1) - self.action_dim * np.log(self.std)
+        log_behaviour = -0.5 * np.sum(((actions - behaviour_mean) / behaviour_std) ** 2, axis=1) - self.action_dim * np.log(
+            behaviour_std
         )
-        log_behaviour = -0.5 * np.sum(
-            ((actions - behaviour_mean) / behaviour_std) ** 2, axis=1
-        ) - self.action_dim * np.log(behaviour_std)
         return np.minimum(np.exp(np.minimum(log_target - log_behaviour, 50.0)), self.max_importance_weight)

@@ -29,6 +29,7 @@ class SPG(LinearPolicyGradient):
     """
 
     policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {"LinearPolicy": LinearGaussianPolicy}
+    default_decay: ClassVar[dict[str, float]] = {"a": 5.0, "b": 50.0}
 
     def __init__(
         self,
@@ -37,7 +38,7 @@ class SPG(LinearPolicyGradient):
         step_rule: Any = "decay",
         step_rule_kwargs: dict[str, Any] | None = None,
         direction: str = "vanilla",
-        policy_std: float = 0.3,
+        policy_std: float = 0.5,
         behaviour_std: float | None = None,
         max_importance_weight: float = 10.0,
         **kwargs: Any,
@@ -81,18 +82,16 @@ class NSPG(SPG):
     eq. 2.27-2.30). See :class:`SPG` for the parameters.
     """
 
-    def __init__(
-        self, policy: Any = "LinearPolicy", env: Any = None, direction: str = "natural", **kwargs: Any
-    ) -> None:
+    default_decay: ClassVar[dict[str, float]] = {"a": 0.5, "b": 20.0}
+
+    def __init__(self, policy: Any = "LinearPolicy", env: Any = None, direction: str = "natural", **kwargs: Any) -> None:
         super().__init__(policy, env, direction=direction, **kwargs)
 
 
 class ASPG(SPG):
     """SPG with Matsubara's adaptive step ``(c/√t) g/(gᵀg)``. See :class:`SPG` for the parameters."""
 
-    def __init__(
-        self, policy: Any = "LinearPolicy", env: Any = None, step_rule: Any = "adaptive", **kwargs: Any
-    ) -> None:
+    def __init__(self, policy: Any = "LinearPolicy", env: Any = None, step_rule: Any = "adaptive", **kwargs: Any) -> None:
         super().__init__(policy, env, step_rule=step_rule, **kwargs)
 
 
