@@ -1,0 +1,1 @@
+"""Experiment tooling: configurations, runs, sweeps, figures and the sb3-dpg command line."""

@@ -1,0 +1,47 @@
+"""
+Named algorithm configurations of the thesis's comparisons (Islam 2015, Figure 4-22).
+
+Each entry maps a curve label to ``(algorithm name, constructor keyword arguments)``; build it with
+:func:`make_model`. The fourteen curves are {vanilla, natural, adaptive vanilla, adaptive natural,
+classical momentum, Nesterov} × {SPG, DPG}, plus vanilla and natural DPG without exploration.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from sb3_dpg import ALGORITHMS
+from sb3_dpg.common.base_class import LinearPolicyGradient
+
+# Momentum settings from the thesis's grid (μ ∈ {0.99, 0.995, 0.999}, α_t = 1/(t + b)).
+_MOMENTUM = {"momentum": 0.99, "b": 100.0}
+
+FIGURE_4_22: dict[str, tuple[str, dict[str, Any]]] = {
+    "SPG": ("SPG", {}),
+    "NSPG": ("NSPG", {}),
+    "ASPG": ("ASPG", {}),
+    "ANSPG": ("ANSPG", {}),
+    "SPG momentum": ("SPG", {"step_rule": "momentum", "step_rule_kwargs": dict(_MOMENTUM)}),
+    "SPG Nesterov": ("SPG", {"step_rule": "nesterov", "step_rule_kwargs": dict(_MOMENTUM)}),
+    "DPG": ("DPG", {}),
+    "NDPG": ("NDPG", {}),
+    "ADPG": ("ADPG", {}),
+    "ANDPG": ("ANDPG", {}),
+    "DPG momentum": ("DPG", {"step_rule": "momentum", "step_rule_kwargs": dict(_MOMENTUM)}),
+    "DPG Nesterov": ("DPG", {"step_rule": "nesterov", "step_rule_kwargs": dict(_MOMENTUM)}),
+    "DPG σ=0": ("DPG", {"behaviour_std": 0.0}),
+    "NDPG σ=0": ("NDPG", {"behaviour_std": 0.0}),
+}
+
+
+def make_model(label: str, env: Any, **overrides: Any) -> LinearPolicyGradient:
+    """
+    :param label: a key of :data:`FIGURE_4_22`
+    :param env: the environment or its id
+    :param overrides: constructor arguments that replace the configuration's (e.g. ``seed``)
+    :return: the model, ready to ``learn``
+    """
+    if label not in FIGURE_4_22:
+        raise ValueError(f"Unknown configuration {label!r}; choose one of {list(FIGURE_4_22)}")
+    algorithm, kwargs = FIGURE_4_22[label]
+    return ALGORITHMS[algorithm](env, **{**kwargs, **overrides})

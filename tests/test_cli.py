@@ -1,0 +1,145 @@
+"""Smoke tests of the sb3-dpg command line on tiny budgets."""
+
+from __future__ import annotations
+
+import sys
+import types
+
+import numpy as np
+import pandas as pd
+import pytest
+
+import sb3_dpg.experiments
+from sb3_dpg.experiments.cli import build_parser, main, parse_grid_values, parse_value
+from sb3_dpg.experiments.plotting import bootstrap_ci
+from sb3_dpg.experiments.results import load_results
+from sb3_dpg.experiments.sweep import failed_run_ids
+
+TINY = ["--timesteps", "100", "--param", "n_eval_episodes=2", "--workers", "1"]
+
+
+def test_value_parsing():
+    assert parse_value("0.3") == 0.3
+    assert parse_value("{'a': 2, 'b': 50}") == {"a": 2, "b": 50}
+    assert parse_value("adaptive") == "adaptive"
+    assert parse_value("None") is None
+    assert parse_grid_values("0,0.05,0.1") == [0, 0.05, 0.1]
+    assert parse_grid_values("0.3") == [0.3]
+    assert parse_grid_values("vanilla,natural") == ["vanilla", "natural"]
+    assert parse_grid_values("{'a': 1},{'a': 2}") == [{"a": 1}, {"a": 2}]
+
+
+def test_train_writes_models_monitors_curves_and_prints_the_summary(tmp_path, capsys):
+    out = tmp_path / "train"
+    argv = ["train", "NDPG", "ToyMDP-v0", "--seeds", "2", *TINY, "--param", "step_rule_kwargs.b=30", "--out", str(out)]
+    assert main(argv) == 0
+    printed = capsys.readouterr().out
+
+    results = load_results(out)
+    assert results["seed"].tolist() == [0] * 5 + [1] * 5 and (results["step_rule_kwargs.b"] == 30).all()
+    finals = results[results["trial"] == 5]["discounted_return"].to_numpy()
+    low, high = bootstrap_ci(finals)
+    assert f"{finals.mean():.3f}" in printed and f"[{low:.3f}, {high:.3f}]" in printed
+    assert "optimum = 20.2" in printed  # the Toy MDP's reference levels
+    assert len(list((out / "models").glob("*.zip"))) == 2
+    assert len(list((out / "monitor").glob("*.monitor.csv"))) == 2
+    png = out / "learning_curve.png"
+    assert png.read_bytes().startswith(b"\x89PNG") and png.stat().st_size > 10_000
+    summary = pd.read_csv(out / "summary.csv")
+    np.testing.assert_allclose(summary["mean"], [finals.mean()])
+
+    # Training again resumes: nothing reruns.
+    assert main(argv) == 0
+    assert "2 finished run(s) skipped" in capsys.readouterr().out
+
+
+def test_readme_quickstart(tmp_path, capsys):
+    out = tmp_path / "results" / "quickstart"
+    assert main(["train", "NDPG", "ToyMDP-v0", "--seeds", "5", "--out", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert (out / "learning_curve.png").is_file()
+    results = load_results(out)
+    assert results["trial"].max() == 200 and results["run_id"].nunique() == 5
+    finals = results[results["trial"] == 200]["discounted_return"]
+    assert f"NDPG           5      200    {finals.mean():.3f}" in printed
+
+
+def test_sweep_with_a_failing_point_then_retry_and_plot(tmp_path, capsys):
+    out = tmp_path / "sweep"
+    argv = ["sweep", "DPG", "ToyMDP-v0", "--grid", "behaviour_std=0.3,-1", "--grid", "step_rule_kwargs.b=10,50"]
+    argv += ["--seeds", "1", *TINY, "--out", str(out)]
+    assert main(argv) == 1  # some runs failed
+    captured = capsys.readouterr()
+    assert "4 run(s) → " in captured.out and "FAILED: ValueError" in captured.out
+    assert "2 run(s) failed" in captured.err
+    assert len(failed_run_ids(out)) == 2
+    results = load_results(out)
+    assert set(results["config"]) == {"behaviour_std=0.3, step_rule_kwargs.b=10", "behaviour_std=0.3, step_rule_kwargs.b=50"}
+
+    assert main([*argv, "--retry-failed"]) == 1
+    printed = capsys.readouterr().out
+    assert printed.count("FAILED") == 2 and "2 finished run(s) skipped" in printed
+
+    png = tmp_path / "by_b.png"
+    assert main(["plot", str(out), "--out", str(png), "--group-by", "step_rule_kwargs.b", "--no-reference"]) == 0
+    printed = capsys.readouterr().out
+    assert "step_rule_kwargs.b=10" in printed and "step_rule_kwargs.b=50" in printed and "reference" not in printed
+    assert png.stat().st_size > 10_000
+
+
+def test_plot_of_a_csv_file(tmp_path, capsys):
+    out = tmp_path / "train"
+    assert main(["train", "DPG,NDPG", "ToyMDP-v0", "--seeds", "1", *TINY, "--no-save", "--out", str(out)]) == 0
+    capsys.readouterr()
+    assert main(["plot", str(out / "results.csv"), "--reference", "goal=20"]) == 0
+    printed = capsys.readouterr().out
+    assert "goal = 20" in printed and (out / "results.png").is_file()
+    assert not (out / "models").exists()
+
+
+def test_usage_errors(tmp_path, capsys):
+    with pytest.raises(SystemExit) as error:
+        main(["train", "PPO", "ToyMDP-v0"])
+    assert error.value.code == 2 and "Unknown algorithm" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        main(["train", "DPG", "Pendulum-v1", "--out", str(tmp_path)])
+    assert "--timesteps is required" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        main(["plot", str(tmp_path / "missing")])
+    with pytest.raises(SystemExit):
+        main(["sweep", "DPG", "ToyMDP-v0", "--seeds", "0"])
+
+
+def test_config_file(tmp_path):
+    config = tmp_path / "hyperparams.yml"
+    config.write_text("ToyMDP-v0:\n  n_timesteps: 60\n  policy: LinearPolicy\n  n_eval_episodes: 2\n  behaviour_std: 0.2\n")
+    out = tmp_path / "out"
+    assert (
+        main(["train", "DPG", "ToyMDP-v0", "--seeds", "1", "--config", str(config), "--workers", "1", "--out", str(out)]) == 0
+    )
+    results = load_results(out)
+    assert results["trial"].max() == 3 and (results["behaviour_std"] == 0.2).all()
+
+
+def test_reproduce_hook(tmp_path, monkeypatch, capsys):
+    calls = []
+    figures = types.ModuleType("sb3_dpg.experiments.figures")
+    figures.reproduce = lambda figure, out_dir, seeds=None, workers=None, quick=False: calls.append(
+        (figure, out_dir, seeds, workers, quick)
+    )
+    monkeypatch.setitem(sys.modules, "sb3_dpg.experiments.figures", figures)
+    monkeypatch.setattr(sb3_dpg.experiments, "figures", figures, raising=False)
+    assert main(["reproduce", "4-5", "--out", str(tmp_path), "--seeds", "3", "--quick"]) == 0
+    assert calls == [("4-5", tmp_path, 3, None, True)]
+
+    monkeypatch.setitem(sys.modules, "sb3_dpg.experiments.figures", None)
+    monkeypatch.delattr(sb3_dpg.experiments, "figures")
+    assert main(["reproduce", "4-5"]) == 2
+    assert "needs sb3_dpg.experiments.figures" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("command", ["train", "sweep", "plot", "reproduce"])
+def test_help(command, capsys):
+    with pytest.raises(SystemExit) as error:
+        build_parser().parse_args([command, "--help"])
+    assert error.value.code == 0 and f"sb3-dpg {command}" in capsys.readouterr().out
