@@ -4,9 +4,13 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import io
+import pathlib
 import sys
 import time
 import warnings
+import zipfile
+import zlib
 from typing import Any, ClassVar, TypeVar
 
 import gymnasium as gym
@@ -15,6 +19,7 @@ from gymnasium import spaces
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.policies import BasePolicy
+from stable_baselines3.common.save_util import open_path
 from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback
 from stable_baselines3.common.utils import safe_mean
 from stable_baselines3.common.vec_env import DummyVecEnv
@@ -32,6 +37,36 @@ DIRECTIONS = ("vanilla", "natural")
 
 class NonFiniteDataError(RuntimeError):
     """The environment returned a non-finite observation or reward."""
+
+
+def check_model_file(path: str | pathlib.Path | io.BufferedIOBase) -> None:
+    """
+    Fail with a clear error on a file that is not a saved model, before SB3 tries to unpickle it
+    (SB3 reports a truncated file as a failed ``assert``, and random bytes without the way out).
+
+    :param path: the file (``.zip`` may be omitted, as in SB3) or an open binary stream
+    """
+    file = open_path(path, "r", verbose=0, suffix="zip")
+    name = getattr(file, "name", path)
+    position = file.tell() if file is path else None
+    try:
+        with zipfile.ZipFile(file) as archive:
+            missing = {"data", "policy.pth"} - set(archive.namelist())
+            # testzip() reads every member and checks its CRC: a damaged archive fails here, not mid-unpickle.
+            damaged = None if missing else archive.testzip()
+            reason = f"it lacks {sorted(missing)}" if missing else f"its member {damaged!r} is damaged" if damaged else ""
+    except (zipfile.BadZipFile, EOFError, zlib.error) as error:
+        reason = f"it is not a readable zip archive ({error})"
+    finally:
+        if position is None:
+            file.close()
+        else:
+            file.seek(position)
+    if reason:
+        raise ValueError(
+            f"{name} is not a valid sb3-dpg (Stable-Baselines3) model file: {reason}. "
+            "Load a file written by model.save(); it may be truncated or damaged."
+        )
 
 
 class LinearPolicyGradient(BaseAlgorithm):
@@ -124,7 +159,12 @@ class LinearPolicyGradient(BaseAlgorithm):
             n_eval_episodes,
             on_nonfinite,
             log_interval,
+            critic_ridge,
+            critic_forgetting,
         )
+        if isinstance(getattr(env, "observation_space", None), spaces.Space):
+            # Before SB3 wraps the env: it transposes image observations, and the error should show the user's space.
+            self._check_spaces(env.observation_space, env.action_space)  # type: ignore[union-attr]
         super().__init__(
             policy=policy,
             env=env,
@@ -182,6 +222,8 @@ class LinearPolicyGradient(BaseAlgorithm):
         n_eval_episodes: int,
         on_nonfinite: str,
         log_interval: int,
+        critic_ridge: float,
+        critic_forgetting: float,
     ) -> None:
         if direction not in DIRECTIONS:
             raise ValueError(f"direction must be one of {DIRECTIONS}, got {direction!r}")
@@ -203,6 +245,11 @@ class LinearPolicyGradient(BaseAlgorithm):
             raise ValueError(f"on_nonfinite must be 'raise' or 'skip', got {on_nonfinite!r}")
         if not (isinstance(log_interval, (int, np.integer)) and log_interval >= 1):
             raise ValueError(f"log_interval must be an integer >= 1, got {log_interval!r}")
+        # The critic checks these too, but under its own names (ridge, forgetting) and only once the policy is built.
+        if not (np.isfinite(critic_ridge) and critic_ridge >= 0):
+            raise ValueError(f"critic_ridge (the LSTD-Q ridge λ) must be >= 0, got {critic_ridge!r}")
+        if not 0.0 <= critic_forgetting <= 1.0:
+            raise ValueError(f"critic_forgetting (κ) must be in [0, 1], got {critic_forgetting!r}")
 
     @staticmethod
     def _check_spaces(observation_space: spaces.Space, action_space: spaces.Space) -> None:
@@ -250,6 +297,24 @@ class LinearPolicyGradient(BaseAlgorithm):
         """See SB3's ``set_env``; the cached features of the last observation are dropped too."""
         super().set_env(env, force_reset)
         self._last_features = None
+
+    @classmethod
+    def load(  # type: ignore[override]
+        cls: type[SelfLinearPolicyGradient],
+        path: str | pathlib.Path | io.BufferedIOBase,
+        env: GymEnv | None = None,
+        **kwargs: Any,
+    ) -> SelfLinearPolicyGradient:
+        """
+        SB3's ``load``, after checking that ``path`` is a model file at all (see :func:`check_model_file`).
+
+        :param path: the file written by ``save`` (``.zip`` may be omitted) or an open binary stream
+        :param env: the environment to run on (``None`` for prediction only; ``set_env`` adds one later)
+        :param kwargs: the other arguments of SB3's ``load`` (``device``, ``custom_objects``, ...)
+        :return: the loaded model
+        """
+        check_model_file(path)
+        return super().load(path, env=env, **kwargs)
 
     @property
     def behaviour_scale(self) -> float:
@@ -374,9 +439,14 @@ class LinearPolicyGradient(BaseAlgorithm):
         return next_psi
 
     def _check_finite(self, batch: TrialBatch) -> bool:
-        if np.all(np.isfinite(batch.rewards)) and np.all(np.isfinite(batch.phi)) and np.all(np.isfinite(batch.next_psi)):
+        bad_observation = not (
+            np.all(np.isfinite(batch.phi)) and np.all(np.isfinite(batch.psi)) and np.all(np.isfinite(batch.next_psi))
+        )
+        bad_reward = not np.all(np.isfinite(batch.rewards))
+        if not (bad_observation or bad_reward):
             return True
-        what = "reward" if not np.all(np.isfinite(batch.rewards)) else "observation"
+        # A non-finite observation makes the actions, and so the next rewards, non-finite too: name the cause first.
+        what = " and ".join(name for name, bad in (("observation", bad_observation), ("reward", bad_reward)) if bad)
         message = (
             f"The environment returned a non-finite {what} during trial {self.n_trials + 1}; θ was not updated. "
             "Check the env (or a wrapper) for NaN/inf, or pass on_nonfinite='skip' to drop such trials."

@@ -247,6 +247,6 @@ def check_observation_space(observation_space: spaces.Space) -> None:
         )
     if len(observation_space.shape) != 1:
         raise ValueError(
-            f"Only flat (1-D) Box observations are supported, got shape {observation_space.shape} "
+            f"Only flat (1-D) Box observations are supported, got {observation_space} "
             "(image or matrix observations need a feature extractor: flatten them or reduce them to a vector first)."
         )

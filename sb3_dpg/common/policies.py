@@ -92,6 +92,13 @@ class LinearPolicy(BasePolicy):
         low, high = action_space.low.astype(np.float64), action_space.high.astype(np.float64)
         self.action_centre = (high + low) / 2
         self.action_half_width = (high - low) / 2
+        self._action_bounds = (low, high)
+        # Rounding is monotone, so if the ends of [-1, 1] map exactly onto the bounds, every action
+        # lands inside them; otherwise (some float64 boxes) centre ± half-width is one ulp outside.
+        self._clip_env_actions = not (
+            np.array_equal(self.action_centre - self.action_half_width, low)
+            and np.array_equal(self.action_centre + self.action_half_width, high)
+        )
         self.theta = rng.uniform(-init_scale, init_scale, size=self.n_params) if init_scale > 0 else np.zeros(self.n_params)
         self.critic = LSTDQCritic(
             self.n_params,
@@ -142,12 +149,20 @@ class LinearPolicy(BasePolicy):
     def features(self, observations: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """
         :param observations: ``(N, obs_dim)``
-        :return: policy features ``φ(s)`` and baseline features ``ψ(s)``, computed once
+        :return: policy features ``φ(s)`` and baseline features ``ψ(s)``, computed once; NaN rows
+            for non-finite observations
         """
         phi = self.feature_map(observations)
         if self._value_extends_policy:
-            return phi, np.concatenate([phi, np.ones((phi.shape[0], 1))], axis=1)
-        return phi, self.value_map(observations)
+            psi = np.concatenate([phi, np.ones((phi.shape[0], 1))], axis=1)
+        else:
+            psi = self.value_map(observations)
+        if not np.isfinite(observations).all():
+            # RBF features of an infinite observation are exactly 0 and would pass for data: mark such
+            # rows NaN so that the learner's finiteness check (``on_nonfinite``) sees them.
+            invalid = ~np.isfinite(observations).reshape(len(phi), -1).all(axis=1)[:, None]
+            phi, psi = np.where(invalid, np.nan, phi), np.where(invalid, np.nan, psi)
+        return phi, psi
 
     def mean_actions(self, phi: np.ndarray, theta: np.ndarray | None = None) -> np.ndarray:
         """
@@ -163,7 +178,10 @@ class LinearPolicy(BasePolicy):
         :param actions: policy actions in the normalised box ``[-1, 1]^m`` (may lie outside it)
         :return: the env's actions: clipped to ``[-1, 1]`` and mapped affinely onto the action box
         """
-        return self.action_centre + self.action_half_width * np.clip(actions, -1.0, 1.0)
+        env_actions = self.action_centre + self.action_half_width * np.clip(actions, -1.0, 1.0)
+        if self._clip_env_actions:
+            np.clip(env_actions, *self._action_bounds, out=env_actions)
+        return env_actions
 
     def act(self, observations: np.ndarray, deterministic: bool = True) -> np.ndarray:
         """
