@@ -12,7 +12,7 @@ from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.type_aliases import PyTorchObs
 from stable_baselines3.common.utils import is_vectorized_observation
 
-from sb3_dpg.common.features import FeatureMap, WithBias, check_observation_space, make_feature_map
+from sb3_dpg.common.features import FeatureMap, LinearFeatures, WithBias, check_observation_space, make_feature_map
 from sb3_dpg.common.lstd import CriticFit, LSTDQCritic
 
 
@@ -48,7 +48,8 @@ class LinearPolicy(BasePolicy):
     :param lr_schedule: unused (SB3 signature); the step rule lives in the algorithm
     :param features: the policy features ``φ``: ``"rbf"``, ``"linear"``, a FeatureMap or a callable
     :param features_kwargs: keyword arguments of the feature map
-    :param value_features: the baseline features ``ψ``; ``None`` means ``[φ(s), 1]``
+    :param value_features: the baseline features ``ψ``; ``None`` means ``[φ(s), 1]`` (or ``φ`` itself
+        when it already has a constant, as ``"linear"`` does)
     :param value_features_kwargs: keyword arguments of the baseline feature map
     :param init_scale: θ is drawn from ``U[-init_scale, init_scale]`` (0 gives zeros)
     :param gamma: discount factor of the critic
@@ -81,11 +82,15 @@ class LinearPolicy(BasePolicy):
             raise ValueError(f"init_scale must be >= 0, got {init_scale}")
         rng = np.random.default_rng(seed)
         self.feature_map: FeatureMap = make_feature_map(features, observation_space, rng, **(features_kwargs or {}))
-        if value_features is None:
-            self.value_map: FeatureMap = WithBias(self.feature_map)
+        if value_features is not None:
+            self.value_map: FeatureMap = make_feature_map(
+                value_features, observation_space, rng, **(value_features_kwargs or {})
+            )
+        elif isinstance(self.feature_map, LinearFeatures) and self.feature_map.bias:
+            self.value_map = self.feature_map  # already has its constant: a second one would make A singular
         else:
-            self.value_map = make_feature_map(value_features, observation_space, rng, **(value_features_kwargs or {}))
-        self._value_extends_policy = value_features is None
+            self.value_map = WithBias(self.feature_map)
+        self._value_extends_policy = isinstance(self.value_map, WithBias) and self.value_map.base is self.feature_map
         self.n_features = self.feature_map.n_features
         self.action_dim = int(action_space.shape[0])
         self.n_params = self.n_features * self.action_dim
@@ -123,7 +128,7 @@ class LinearPolicy(BasePolicy):
         self._register_numpy_buffer("actor_theta", self.theta)
         for name, array in self.feature_map.arrays().items():
             self._register_numpy_buffer(f"features_{name}", array)
-        if not self._value_extends_policy:
+        if not (self._value_extends_policy or self.value_map is self.feature_map):
             for name, array in self.value_map.arrays().items():
                 self._register_numpy_buffer(f"value_features_{name}", array)
         for name, array in self.critic.arrays().items():
@@ -155,6 +160,8 @@ class LinearPolicy(BasePolicy):
         phi = self.feature_map(observations)
         if self._value_extends_policy:
             psi = np.concatenate([phi, np.ones((phi.shape[0], 1))], axis=1)
+        elif self.value_map is self.feature_map:
+            psi = phi
         else:
             psi = self.value_map(observations)
         if not np.isfinite(observations).all():
