@@ -1,0 +1,484 @@
+"""
+Hyperparameter search with Optuna for any sb3-dpg algorithm, with several workers on one study.
+
+The samplers here are the ones :mod:`sb3_dpg.experiments.rl_zoo3_plugin` registers in rl_zoo3's
+``HYPERPARAMS_SAMPLER``, so ``-optimize`` through rl-zoo and :func:`run_study` search the same space:
+the step rule's parameters (``a``, ``b`` of ``a/(t+b)``, Matsubara's ``c``, momentum, ...), the
+exploration (``σ_β`` for DPG, ``σ_π`` for SPG), the critic's ridge ``λ`` and forgetting ``κ``, and
+the episodes per trial. The discount ``γ`` is not searched: it defines the objective, the greedy
+policy's discounted return (SPEC §1).
+
+A study lives in shared storage, so any number of worker processes can work on it at once: a
+``.log`` path is an Optuna journal file (``JournalStorage(JournalFileBackend(path))``, safe for
+processes on one machine or a shared file system); an ``sqlite:///...`` (or any SQLAlchemy) URL
+is an RDB storage. Start each worker with the same ``--study-name`` and ``--storage`` and its
+own ``--seed``::
+
+    python -m sb3_dpg.experiments.tuning --algo andpg --env GridWorldMDP-v0 \\
+        --study-name andpg-grid --storage logs/optuna.log --max-total-trials 40 --seed 1 &
+    python -m sb3_dpg.experiments.tuning --algo andpg --env GridWorldMDP-v0 \\
+        --study-name andpg-grid --storage logs/optuna.log --max-total-trials 40 --seed 2 &
+"""
+
+from __future__ import annotations
+
+import argparse
+import inspect
+import math
+import os
+import socket
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import optuna
+import yaml
+from optuna.pruners import BasePruner, MedianPruner, NopPruner, SuccessiveHalvingPruner
+from optuna.samplers import BaseSampler, RandomSampler, TPESampler
+from optuna.storages import BaseStorage, JournalStorage, RDBStorage
+from optuna.storages.journal import JournalFileBackend
+from optuna.study import MaxTrialsCallback
+from optuna.trial import TrialState
+from stable_baselines3.common.callbacks import BaseCallback
+
+from sb3_dpg.common.base_class import LinearPolicyGradient
+from sb3_dpg.experiments.zoo import algorithm_class, load_config, zoo_name
+from sb3_dpg.spg import SPG
+
+#: The trial parameters each step rule samples; :func:`convert_params` gathers them into ``step_rule_kwargs``.
+STEP_RULE_PARAMS: dict[str, tuple[str, ...]] = {
+    "constant": ("learning_rate",),
+    "decay": ("a", "b"),
+    "modified": ("initial",),
+    "adaptive_initial": (),
+    "adaptive": ("c", "max_step_norm"),
+    "momentum": ("momentum", "b"),
+    "nesterov": ("momentum", "b"),
+}
+
+#: Trial parameters that are constructor arguments as they are.
+MODEL_PARAMS = ("behaviour_std", "policy_std", "critic_ridge", "critic_forgetting", "n_episodes")
+
+#: The study's user attribute naming what it tunes: algorithm, env id and step rule.
+STUDY_TARGET_ATTR = "sb3_dpg_target"
+
+#: States counted against ``max_total_trials``: running ones too, so workers do not overshoot (as in rl-zoo).
+COUNTED_STATES = (TrialState.COMPLETE, TrialState.PRUNED, TrialState.RUNNING)
+
+
+# --------------------------------------------------------------------------------------------
+# Search space
+# --------------------------------------------------------------------------------------------
+
+
+def sample_step_rule_params(trial: optuna.Trial, step_rule: str) -> dict[str, Any]:
+    """
+    Sample the parameters of one step rule. The ranges follow the thesis's grids: ``a`` and ``b``
+    of ``a/(t+b)`` span §2.9's ``a ∈ [1, 200]``, ``b ∈ [10, 1000]`` (widened below 1 for the
+    natural direction), Matsubara's ``c`` spans Fig. 4-7's 1/64 ... 512, momentum §2.13's values.
+
+    :param trial: the Optuna trial
+    :param step_rule: a name of :data:`STEP_RULE_PARAMS`
+    :return: flat trial parameters (``step_rule`` included, as a one-choice categorical, so
+        ``trial.params`` alone can be converted back)
+    """
+    if step_rule not in STEP_RULE_PARAMS:
+        raise ValueError(f"No sampler for step_rule {step_rule!r}; choose one of {list(STEP_RULE_PARAMS)}")
+    params: dict[str, Any] = {"step_rule": trial.suggest_categorical("step_rule", [step_rule])}
+    if step_rule == "constant":
+        params["learning_rate"] = trial.suggest_float("learning_rate", 1e-4, 1.0, log=True)
+    elif step_rule == "decay":
+        params["a"] = trial.suggest_float("a", 0.1, 200.0, log=True)
+        params["b"] = trial.suggest_float("b", 10.0, 1000.0, log=True)
+    elif step_rule == "modified":
+        params["initial"] = trial.suggest_float("initial", 1e-3, 10.0, log=True)
+    elif step_rule == "adaptive":
+        params["c"] = trial.suggest_float("c", 1 / 64, 512.0, log=True)
+        params["max_step_norm"] = trial.suggest_float("max_step_norm", 0.05, 5.0, log=True)
+    elif step_rule in ("momentum", "nesterov"):
+        params["momentum"] = trial.suggest_categorical("momentum", [0.9, 0.99, 0.995, 0.999])
+        params["b"] = trial.suggest_float("b", 10.0, 1000.0, log=True)
+    return params
+
+
+def sample_params(trial: optuna.Trial, algorithm: str, step_rule: str | None = None) -> dict[str, Any]:
+    """
+    Sample flat trial parameters for an algorithm (rl-zoo's ``sample_*`` before conversion).
+
+    :param trial: the Optuna trial
+    :param algorithm: an algorithm name in any case
+    :param step_rule: the step rule to tune (default: the algorithm's own, ``"decay"`` or ``"adaptive"``)
+    :return: flat parameters; :func:`convert_params` turns them into constructor arguments
+    """
+    cls = algorithm_class(algorithm)
+    if step_rule is None:
+        step_rule = _default_step_rule(cls)
+    params = sample_step_rule_params(trial, step_rule)
+    if _is_stochastic(cls):
+        params["policy_std"] = trial.suggest_float("policy_std", 0.1, 1.0)
+    else:
+        # σ = 0 leaves DPG's compatible features at zero (no learning), so the range starts above it.
+        params["behaviour_std"] = trial.suggest_float("behaviour_std", 0.05, 1.0)
+    params["critic_ridge"] = trial.suggest_float("critic_ridge", 1e-4, 1.0, log=True)
+    params["critic_forgetting"] = trial.suggest_float("critic_forgetting", 0.0, 0.99)
+    params["n_episodes"] = trial.suggest_categorical("n_episodes", [1, 2, 4])
+    return params
+
+
+def convert_params(params: dict[str, Any]) -> dict[str, Any]:
+    """
+    Turn flat trial parameters (``trial.params`` or :func:`sample_params`) into constructor
+    arguments; rl-zoo's ``HYPERPARAMS_CONVERTER`` for the sb3-dpg algorithms.
+
+    :param params: flat parameters with a ``step_rule`` entry
+    :return: keyword arguments of the algorithm (``step_rule``, ``step_rule_kwargs``, ``behaviour_std``, ...)
+    """
+    params = dict(params)
+    step_rule = params.pop("step_rule")
+    if step_rule not in STEP_RULE_PARAMS:
+        raise ValueError(f"Unknown step_rule {step_rule!r} in the trial parameters")
+    step_rule_kwargs = {name: params.pop(name) for name in STEP_RULE_PARAMS[step_rule] if name in params}
+    unknown = sorted(set(params) - set(MODEL_PARAMS))
+    if unknown:
+        raise ValueError(f"Trial parameters {unknown} are not sb3-dpg hyperparameters")
+    kwargs: dict[str, Any] = {"step_rule": step_rule, "step_rule_kwargs": step_rule_kwargs, **params}
+    if "n_episodes" in kwargs:
+        kwargs["n_steps"] = None  # the two trial lengths exclude each other
+    return kwargs
+
+
+def sample_hyperparams(trial: optuna.Trial, algorithm: str, step_rule: str | None = None) -> dict[str, Any]:
+    """
+    :param trial: the Optuna trial
+    :param algorithm: an algorithm name in any case
+    :param step_rule: the step rule to tune (default: the algorithm's own)
+    :return: sampled constructor arguments
+    """
+    return convert_params(sample_params(trial, algorithm, step_rule))
+
+
+def make_rl_zoo3_sampler(algorithm: str) -> Callable[[optuna.Trial, int, int, dict], dict[str, Any]]:
+    """
+    :param algorithm: an algorithm name in any case
+    :return: a sampler with rl-zoo's signature ``(trial, n_actions, n_envs, additional_args)``
+    """
+    name = zoo_name(algorithm)
+
+    def sample(trial: optuna.Trial, n_actions: int, n_envs: int, additional_args: dict) -> dict[str, Any]:
+        return sample_hyperparams(trial, name)
+
+    sample.__name__ = f"sample_{name}_params"
+    sample.__doc__ = f"Sampler of {name.upper()}'s hyperparameters for rl_zoo3 (see sb3_dpg.experiments.tuning)."
+    return sample
+
+
+def _default_step_rule(cls: type[LinearPolicyGradient]) -> str:
+    # The A* classes default to Matsubara's adaptive step, the others to a/(t+b); a subclass
+    # that does not name step_rule inherits its parent's default.
+    for klass in cls.__mro__:
+        parameter = inspect.signature(klass.__init__).parameters.get("step_rule")
+        if parameter is not None and isinstance(parameter.default, str):
+            return parameter.default
+    return "decay"
+
+
+def _is_stochastic(cls: type[LinearPolicyGradient]) -> bool:
+    return issubclass(cls, SPG)
+
+
+# --------------------------------------------------------------------------------------------
+# Objective
+# --------------------------------------------------------------------------------------------
+
+
+class TrialReportCallback(BaseCallback):
+    """
+    Report each greedy evaluation (``eval_history``) to the Optuna trial, at the trial index as the
+    step, and stop training once the pruner says so.
+
+    :param trial: the Optuna trial
+    """
+
+    def __init__(self, trial: optuna.Trial) -> None:
+        super().__init__(verbose=0)
+        self.trial = trial
+        self.is_pruned = False
+        self._n_reported = 0
+
+    def _on_rollout_start(self) -> None:
+        # The previous trial's evaluation (if any) has been appended by now.
+        history = self.model.eval_history
+        while self._n_reported < len(history) and not self.is_pruned:
+            entry = history[self._n_reported]
+            self._n_reported += 1
+            self.trial.report(entry["discounted_return"], step=int(entry["trial"]))
+            self.is_pruned = self.trial.should_prune()
+
+    def _on_step(self) -> bool:
+        return not self.is_pruned
+
+
+def score(model: LinearPolicyGradient, final_fraction: float = 0.2) -> float:
+    """
+    The tuning objective: the mean discounted greedy return over the last ``final_fraction`` of
+    the learning curve (at least its final point), which rewards reaching a good policy and
+    staying there. The final policy is evaluated first if its last trial was not.
+
+    :param model: a trained model
+    :param final_fraction: the fraction of evaluations at the end of training that count, in (0, 1]
+    :return: the score
+    """
+    if not 0 < final_fraction <= 1:
+        raise ValueError(f"final_fraction must be in (0, 1], got {final_fraction}")
+    history = model.eval_history
+    if not history or history[-1]["trial"] != model.n_trials:
+        if model.evaluate() is None:
+            raise RuntimeError("The model has no evaluation env, so a trial cannot be scored: pass eval_env=...")
+        history = model.eval_history
+    n_last = max(math.ceil(final_fraction * len(history)), 1)
+    return float(sum(entry["discounted_return"] for entry in history[-n_last:]) / n_last)
+
+
+def objective(
+    trial: optuna.Trial,
+    algorithm: str,
+    env_id: str,
+    n_timesteps: int | None = None,
+    step_rule: str | None = None,
+    seed: int | None = None,
+    hyperparams_overrides: dict[str, Any] | None = None,
+    final_fraction: float = 0.2,
+) -> float:
+    """
+    Train one sampled configuration from the shipped rl-zoo entry of ``(algorithm, env_id)`` and score it.
+
+    :param trial: the Optuna trial
+    :param algorithm: an algorithm name in any case
+    :param env_id: a Gymnasium id with an entry in the algorithm's zoo file
+    :param n_timesteps: budget per trial (default: the entry's ``n_timesteps``)
+    :param step_rule: the step rule to tune (default: the algorithm's own)
+    :param seed: the model of trial ``k`` is seeded with ``seed + k`` (``None``: unseeded)
+    :param hyperparams_overrides: raw rl-zoo hyperparameters that replace the entry's (e.g.
+        ``{"eval_freq": 5}``) and are not searched
+    :param final_fraction: see :func:`score`
+    :return: the score of the trained model
+    """
+    config = load_config(algorithm, env_id, **(hyperparams_overrides or {}))
+    sampled = sample_hyperparams(trial, algorithm, step_rule)
+    model_seed = None if seed is None else seed + trial.number
+    model = config.make_model(seed=model_seed, **sampled)
+    callback = TrialReportCallback(trial)
+    try:
+        model.learn(config.n_timesteps if n_timesteps is None else n_timesteps, callback=callback)
+    finally:
+        assert model.env is not None
+        model.env.close()
+    if callback.is_pruned:
+        raise optuna.TrialPruned()
+    return score(model, final_fraction)
+
+
+# --------------------------------------------------------------------------------------------
+# Studies in shared storage
+# --------------------------------------------------------------------------------------------
+
+
+def make_storage(storage: str | BaseStorage | None) -> str | BaseStorage | None:
+    """
+    :param storage: a path ending in ``.log`` (an Optuna journal file, created with its folder if
+        missing), a database URL (``sqlite:///tuning.db``), a storage instance, or ``None`` (in memory)
+    :return: what ``optuna.create_study`` takes
+    """
+    if storage is None or isinstance(storage, BaseStorage):
+        return storage
+    if storage.endswith(".log"):
+        folder = os.path.dirname(os.path.abspath(storage))
+        os.makedirs(folder, exist_ok=True)
+        return JournalStorage(JournalFileBackend(storage))
+    if storage.startswith("sqlite"):
+        # Several processes writing one SQLite file wait for its lock instead of failing at once.
+        return RDBStorage(storage, engine_kwargs={"connect_args": {"timeout": 60}})
+    return storage
+
+
+def make_sampler(sampler: str, seed: int | None = None, n_startup_trials: int = 5) -> BaseSampler:
+    """
+    :param sampler: ``"tpe"`` or ``"random"``
+    :param seed: the sampler's seed (give every worker its own)
+    :param n_startup_trials: random trials before TPE starts modelling
+    :return: the Optuna sampler
+    """
+    if sampler == "tpe":
+        return TPESampler(n_startup_trials=n_startup_trials, seed=seed, multivariate=True)
+    if sampler == "random":
+        return RandomSampler(seed=seed)
+    raise ValueError(f"Unknown sampler {sampler!r}; choose 'tpe' or 'random'")
+
+
+def make_pruner(pruner: str, n_startup_trials: int = 5, n_warmup_steps: int = 0) -> BasePruner:
+    """
+    :param pruner: ``"median"``, ``"halving"`` or ``"none"``
+    :param n_startup_trials: trials completed before the median pruner acts
+    :param n_warmup_steps: learning trials of a run before it can be pruned
+    :return: the Optuna pruner
+    """
+    if pruner == "median":
+        return MedianPruner(n_startup_trials=n_startup_trials, n_warmup_steps=n_warmup_steps)
+    if pruner == "halving":
+        return SuccessiveHalvingPruner(min_resource=max(n_warmup_steps, 1), reduction_factor=4)
+    if pruner == "none":
+        return NopPruner()
+    raise ValueError(f"Unknown pruner {pruner!r}; choose 'median', 'halving' or 'none'")
+
+
+def default_worker_id() -> str:
+    """:return: ``host:pid``, recorded on every trial as the ``worker`` user attribute"""
+    return f"{socket.gethostname()}:{os.getpid()}"
+
+
+def run_study(
+    study_name: str,
+    storage: str | BaseStorage | None,
+    n_trials: int | None,
+    algorithm: str,
+    env_id: str,
+    n_timesteps: int | None = None,
+    step_rule: str | None = None,
+    max_total_trials: int | None = None,
+    sampler: str = "tpe",
+    pruner: str = "median",
+    n_startup_trials: int = 5,
+    seed: int | None = None,
+    hyperparams_overrides: dict[str, Any] | None = None,
+    final_fraction: float = 0.2,
+    worker_id: str | None = None,
+) -> optuna.Study:
+    """
+    Create or join the study ``study_name`` in ``storage`` and run trials in this process. Several
+    processes calling this with the same name and storage share one study.
+
+    :param study_name: the study's name
+    :param storage: see :func:`make_storage`
+    :param n_trials: trials this worker runs (``None``: until ``max_total_trials`` is reached)
+    :param algorithm: an algorithm name in any case
+    :param env_id: a Gymnasium id with an entry in the algorithm's zoo file
+    :param n_timesteps: budget per trial (default: the zoo entry's)
+    :param step_rule: the step rule to tune (default: the algorithm's own)
+    :param max_total_trials: stop once the study holds this many complete, pruned or running
+        trials, counted over all workers
+    :param sampler: ``"tpe"`` or ``"random"``
+    :param pruner: ``"median"``, ``"halving"`` or ``"none"``
+    :param n_startup_trials: random trials before TPE, and complete trials before the median pruner acts
+    :param seed: seed of the sampler and (as ``seed + trial number``) of the models; give each worker its own
+    :param hyperparams_overrides: fixed raw rl-zoo hyperparameters replacing the entry's
+    :param final_fraction: see :func:`score`
+    :param worker_id: recorded on each trial as the ``worker`` user attribute (default ``host:pid``)
+    :return: the study
+    """
+    if n_trials is None and max_total_trials is None:
+        raise ValueError("Give n_trials (for this worker) or max_total_trials (for the whole study), or both")
+    algorithm = zoo_name(algorithm)
+    step_rule = _default_step_rule(algorithm_class(algorithm)) if step_rule is None else step_rule
+    worker_id = default_worker_id() if worker_id is None else worker_id
+    study = optuna.create_study(
+        study_name=study_name,
+        storage=make_storage(storage),
+        sampler=make_sampler(sampler, seed, n_startup_trials),
+        pruner=make_pruner(pruner, n_startup_trials),
+        direction="maximize",
+        load_if_exists=True,
+    )
+    _check_study_target(study, algorithm, env_id, step_rule)
+
+    def worker_objective(trial: optuna.Trial) -> float:
+        trial.set_user_attr("worker", worker_id)
+        return objective(trial, algorithm, env_id, n_timesteps, step_rule, seed, hyperparams_overrides, final_fraction)
+
+    callbacks = []
+    if max_total_trials is not None:
+        if len(study.get_trials(deepcopy=False, states=COUNTED_STATES)) >= max_total_trials:
+            return study
+        callbacks.append(MaxTrialsCallback(max_total_trials, states=COUNTED_STATES))
+    study.optimize(worker_objective, n_trials=n_trials, callbacks=callbacks, gc_after_trial=True)
+    return study
+
+
+def _check_study_target(study: optuna.Study, algorithm: str, env_id: str, step_rule: str) -> None:
+    # A worker started with other arguments would mix incomparable trials into the study. The target
+    # is one attribute, written in one go, so a worker joining meanwhile never sees half of it.
+    target = {"algorithm": algorithm, "env_id": env_id, "step_rule": step_rule}
+    recorded = study.user_attrs.get(STUDY_TARGET_ATTR)
+    if recorded is None:
+        study.set_user_attr(STUDY_TARGET_ATTR, target)
+    elif recorded != target:
+        raise ValueError(f"The study {study.study_name!r} tunes {recorded}, not {target}: use another --study-name")
+
+
+# --------------------------------------------------------------------------------------------
+# Command line
+# --------------------------------------------------------------------------------------------
+
+
+def _parse_hyperparams(items: Sequence[str]) -> dict[str, Any]:
+    # rl-zoo's "-params key:value" syntax; values are YAML (5, 0.3, null, "{a: 1}").
+    parsed = {}
+    for item in items:
+        key, separator, value = item.partition(":")
+        if not separator:
+            raise argparse.ArgumentTypeError(f"Expected key:value, got {item!r}")
+        parsed[key] = yaml.safe_load(value)
+    return parsed
+
+
+def main(argv: Sequence[str] | None = None) -> optuna.Study:
+    """
+    Command line of :func:`run_study`; run it in several shells (or as several background jobs)
+    with the same ``--study-name`` and ``--storage`` to tune with several workers.
+
+    :param argv: the arguments (default ``sys.argv[1:]``)
+    :return: the study
+    """
+    parser = argparse.ArgumentParser(description="Tune an sb3-dpg algorithm with Optuna in shared storage")
+    parser.add_argument("--algo", required=True, help="dpg, ndpg, adpg, andpg, spg, nspg, aspg or anspg")
+    parser.add_argument("--env", required=True, help="an env id with an entry in the algorithm's zoo file")
+    parser.add_argument("--study-name", required=True)
+    parser.add_argument("--storage", required=True, help="journal file (*.log) or database URL (sqlite:///tuning.db)")
+    parser.add_argument("--n-trials", type=int, default=None, help="trials run by this worker")
+    parser.add_argument("--max-total-trials", type=int, default=None, help="trials of the whole study, over all workers")
+    parser.add_argument("-n", "--n-timesteps", type=int, default=None, help="budget per trial (default: the zoo entry's)")
+    parser.add_argument("--step-rule", default=None, help="step rule to tune (default: the algorithm's own)")
+    parser.add_argument("--sampler", default="tpe", choices=["tpe", "random"])
+    parser.add_argument("--pruner", default="median", choices=["median", "halving", "none"])
+    parser.add_argument("--n-startup-trials", type=int, default=5)
+    parser.add_argument("--seed", type=int, default=None, help="seed of this worker (give each worker its own)")
+    parser.add_argument("--final-fraction", type=float, default=0.2, help="fraction of the learning curve scored")
+    parser.add_argument("--worker-id", default=None, help="recorded on each trial (default host:pid)")
+    parser.add_argument(
+        "-params", "--hyperparams", nargs="+", default=[], metavar="KEY:VALUE", help="fixed zoo hyperparameters"
+    )
+    args = parser.parse_args(argv)
+    study = run_study(
+        study_name=args.study_name,
+        storage=args.storage,
+        n_trials=args.n_trials,
+        algorithm=args.algo,
+        env_id=args.env,
+        n_timesteps=args.n_timesteps,
+        step_rule=args.step_rule,
+        max_total_trials=args.max_total_trials,
+        sampler=args.sampler,
+        pruner=args.pruner,
+        n_startup_trials=args.n_startup_trials,
+        seed=args.seed,
+        hyperparams_overrides=_parse_hyperparams(args.hyperparams),
+        final_fraction=args.final_fraction,
+        worker_id=args.worker_id,
+    )
+    complete = study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))
+    print(f"Study {study.study_name!r}: {len(complete)} complete trials of {len(study.trials)}")
+    if complete:
+        print(f"Best score {study.best_value:.4f} with {convert_params(study.best_params)}")
+    return study
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,152 @@
+"""Tests of the Optuna search (sb3_dpg.experiments.tuning), including two workers on one shared study."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from collections import Counter
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+optuna = pytest.importorskip("optuna")
+
+from optuna.trial import TrialState  # noqa: E402
+
+from sb3_dpg import ALGORITHMS  # noqa: E402
+from sb3_dpg.experiments import tuning, zoo  # noqa: E402
+
+ZOO_ALGORITHMS = tuple(name.lower() for name in ALGORITHMS)
+# A tiny Toy MDP budget: 5 trials of one 20-step episode, 2 evaluation episodes each.
+TINY = {"n_timesteps": 100, "hyperparams_overrides": {"n_eval_episodes": 2}}
+
+
+def ask(seed: int = 0) -> optuna.Trial:
+    return optuna.create_study(sampler=optuna.samplers.RandomSampler(seed=seed), direction="maximize").ask()
+
+
+@pytest.mark.parametrize("algorithm", ZOO_ALGORITHMS)
+def test_sampled_hyperparams_build_a_working_model(algorithm: str) -> None:
+    trial = ask()
+    kwargs = tuning.sample_hyperparams(trial, algorithm)
+    assert kwargs == tuning.convert_params(trial.params)
+    default_rule = "adaptive" if algorithm.startswith("a") else "decay"
+    assert kwargs["step_rule"] == default_rule
+    assert set(kwargs["step_rule_kwargs"]) == set(tuning.STEP_RULE_PARAMS[default_rule])
+    exploration = "policy_std" if "spg" in algorithm else "behaviour_std"
+    assert exploration in kwargs and kwargs["n_steps"] is None
+    model = zoo.load_config(algorithm, "ToyMDP-v0").make_model(seed=0, **kwargs)
+    assert model.behaviour_scale > 0
+    model.learn(40)
+    assert model.n_trials == -(-40 // (20 * kwargs["n_episodes"]))  # trials of n_episodes 20-step episodes
+    assert np.all(np.isfinite(model.policy.theta))
+
+
+@pytest.mark.parametrize("step_rule", list(tuning.STEP_RULE_PARAMS))
+def test_every_step_rule_has_a_sampler(step_rule: str) -> None:
+    trial = ask(seed=1)
+    kwargs = tuning.sample_hyperparams(trial, "dpg", step_rule=step_rule)
+    assert kwargs["step_rule"] == step_rule
+    model = zoo.load_config("dpg", "ToyMDP-v0").make_model(seed=0, **kwargs)
+    model.learn(20)
+    assert np.all(np.isfinite(model.policy.theta))
+
+
+def test_sampled_ranges_follow_the_thesis_grids() -> None:
+    study = optuna.create_study(sampler=optuna.samplers.RandomSampler(seed=0))
+    for _ in range(200):
+        params = tuning.sample_params(study.ask(), "dpg")
+        assert 0.1 <= params["a"] <= 200 and 10 <= params["b"] <= 1000
+        assert 0.05 <= params["behaviour_std"] <= 1.0  # σ = 0 cannot learn, so it is not searched
+    params = tuning.sample_params(ask(), "anspg")  # a study tunes one step rule: a fresh one
+    assert 1 / 64 <= params["c"] <= 512 and "behaviour_std" not in params
+
+
+def test_convert_params_rejects_foreign_parameters() -> None:
+    with pytest.raises(ValueError, match="not sb3-dpg hyperparameters"):
+        tuning.convert_params({"step_rule": "decay", "a": 1.0, "b": 10.0, "learning_rate": 0.1})
+    with pytest.raises(ValueError, match="Unknown step_rule"):
+        tuning.convert_params({"step_rule": "rmsprop"})
+
+
+def test_score_is_the_mean_of_the_final_part_of_the_curve() -> None:
+    model = zoo.train("ndpg", "ToyMDP-v0", n_timesteps=200, seed=0, n_eval_episodes=2)
+    returns = [entry["discounted_return"] for entry in model.eval_history]
+    assert len(returns) == 10
+    assert tuning.score(model, final_fraction=0.2) == pytest.approx(np.mean(returns[-2:]))
+    assert tuning.score(model, final_fraction=1.0) == pytest.approx(np.mean(returns))
+    unevaluated = zoo.train("ndpg", "ToyMDP-v0", n_timesteps=40, seed=0, eval_freq=0, n_eval_episodes=2)
+    assert tuning.score(unevaluated) == unevaluated.eval_history[-1]["discounted_return"]
+    assert unevaluated.eval_history[-1]["trial"] == 2
+
+
+def test_run_study_is_reproducible_and_records_the_worker(tmp_path: Path) -> None:
+    storage = f"sqlite:///{tmp_path / 'tuning.db'}"
+    study = tuning.run_study("toy", storage, 3, "andpg", "ToyMDP-v0", sampler="random", pruner="none", seed=7, **TINY)
+    trials = study.get_trials(states=(TrialState.COMPLETE,))
+    assert len(trials) == 3
+    assert {trial.user_attrs["worker"] for trial in trials} == {tuning.default_worker_id()}
+    assert study.user_attrs[tuning.STUDY_TARGET_ATTR] == {"algorithm": "andpg", "env_id": "ToyMDP-v0", "step_rule": "adaptive"}
+    again = tuning.run_study("toy-again", None, 3, "andpg", "ToyMDP-v0", sampler="random", pruner="none", seed=7, **TINY)
+    assert [trial.value for trial in again.trials] == [trial.value for trial in study.trials]
+    assert [trial.params for trial in again.trials] == [trial.params for trial in study.trials]
+
+
+def test_a_study_refuses_a_worker_with_other_targets(tmp_path: Path) -> None:
+    storage = str(tmp_path / "journal.log")
+    tuning.run_study("mixed", storage, 1, "dpg", "ToyMDP-v0", sampler="random", pruner="none", seed=0, **TINY)
+    with pytest.raises(ValueError, match="another --study-name"):
+        tuning.run_study("mixed", storage, 1, "dpg", "GridWorldMDP-v0", sampler="random", seed=1, **TINY)
+
+
+def test_max_total_trials_counts_trials_of_all_workers(tmp_path: Path) -> None:
+    storage = str(tmp_path / "journal.log")
+    tuning.run_study("capped", storage, 2, "dpg", "ToyMDP-v0", sampler="random", pruner="none", seed=0, **TINY)
+    study = tuning.run_study(
+        "capped", storage, None, "dpg", "ToyMDP-v0", max_total_trials=3, sampler="random", pruner="none", seed=1, **TINY
+    )
+    assert len(study.trials) == 3
+    study = tuning.run_study(
+        "capped", storage, 5, "dpg", "ToyMDP-v0", max_total_trials=3, sampler="random", pruner="none", seed=2, **TINY
+    )
+    assert len(study.trials) == 3  # already full: the worker leaves at once
+
+
+def test_the_pruner_stops_poor_trials_early() -> None:
+    study = optuna.create_study(direction="maximize", pruner=optuna.pruners.ThresholdPruner(lower=1e9))
+    trial = study.ask()
+    with pytest.raises(optuna.TrialPruned):
+        tuning.objective(trial, "dpg", "ToyMDP-v0", n_timesteps=200, seed=0, hyperparams_overrides={"n_eval_episodes": 2})
+    assert list(study.trials[0].intermediate_values) == [1]  # stopped at the first report, after learning trial 1
+
+
+def test_two_worker_processes_finish_one_shared_study(tmp_path: Path) -> None:
+    storage = tmp_path / "shared" / "study.log"
+    command = [
+        sys.executable, "-m", "sb3_dpg.experiments.tuning", "--algo", "ndpg", "--env", "ToyMDP-v0",
+        "--study-name", "shared-toy", "--storage", str(storage), "--n-trials", "3", "--n-timesteps", "100",
+        "--sampler", "random", "--pruner", "none", "-params", "n_eval_episodes:2",
+    ]  # fmt: skip
+    env = {**os.environ, "OMP_NUM_THREADS": "1"}
+    workers = [
+        subprocess.Popen(
+            [*command, "--seed", str(seed), "--worker-id", f"worker-{seed}"],
+            cwd=tmp_path,
+            env=env,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+        for seed in (1, 2)
+    ]
+    for worker in workers:
+        stdout, stderr = worker.communicate(timeout=300)
+        assert worker.returncode == 0, stdout + stderr
+    study = optuna.load_study(study_name="shared-toy", storage=tuning.make_storage(str(storage)))
+    complete = study.get_trials(states=(TrialState.COMPLETE,))
+    assert len(complete) == len(study.trials) == 6
+    assert sorted(trial.number for trial in complete) == list(range(6))
+    assert Counter(trial.user_attrs["worker"] for trial in complete) == {"worker-1": 3, "worker-2": 3}
+    assert all(np.isfinite(trial.value) for trial in complete)

@@ -1,0 +1,157 @@
+# RL Baselines3 Zoo hyperparameters of sb3-dpg's ASPG (sb3_dpg.ASPG), one entry per env id.
+# Every constructor argument is spelled out: the algorithm's defaults unless a comment says otherwise.
+# Train with:  python -m sb3_dpg.experiments.rl_zoo3_plugin train --algo aspg --env <env id> -f logs
+# (the plugin registers the algorithms in rl_zoo3 and passes this file as --conf-file).
+# Budgets are environment steps: learning trials × episodes per trial × horizon.
+
+# Thesis §3.2.1 / §3.4: 200 trials × 1 episode × H = 20 steps, 20 RBF centres; defaults tuned on Toy.
+ToyMDP-v0:
+  n_timesteps: 4000
+  policy: 'LinearPolicy'
+  n_envs: 1
+  step_rule: adaptive
+  step_rule_kwargs: {c: 0.05, form: linear, min_denominator: 1.0e-08, max_step_norm: 0.5}
+  direction: vanilla
+  n_episodes: 1
+  n_steps: null
+  gamma: 0.99
+  behaviour_std: null  # on-policy: sample from π itself
+  policy_std: 0.5
+  max_importance_weight: 10.0
+  critic_ridge: 0.03
+  critic_forgetting: 0.9
+  critic_recursive: false
+  eval_freq: 1
+  n_eval_episodes: 10
+  on_nonfinite: raise
+  log_interval: 10
+  stats_window_size: 100
+  policy_kwargs: "dict(features='rbf', features_kwargs=dict(n_centres=20), init_scale=0.0)"
+
+# The Toy MDP without the local blobs: same protocol as ToyMDP-v0.
+ToyMDPNoBlobs-v0:
+  n_timesteps: 4000
+  policy: 'LinearPolicy'
+  n_envs: 1
+  step_rule: adaptive
+  step_rule_kwargs: {c: 0.05, form: linear, min_denominator: 1.0e-08, max_step_norm: 0.5}
+  direction: vanilla
+  n_episodes: 1
+  n_steps: null
+  gamma: 0.99
+  behaviour_std: null  # on-policy: sample from π itself
+  policy_std: 0.5
+  max_importance_weight: 10.0
+  critic_ridge: 0.03
+  critic_forgetting: 0.9
+  critic_recursive: false
+  eval_freq: 1
+  n_eval_episodes: 10
+  on_nonfinite: raise
+  log_interval: 10
+  stats_window_size: 100
+  policy_kwargs: "dict(features='rbf', features_kwargs=dict(n_centres=20), init_scale=0.0)"
+
+# Thesis §3.2.2 / §3.4: 500 trials × 1 episode × H = 50 steps, 25 RBF centres (5 × 5).
+GridWorldMDP-v0:
+  n_timesteps: 25000
+  policy: 'LinearPolicy'
+  n_envs: 1
+  step_rule: adaptive
+  step_rule_kwargs: {c: 0.05, form: linear, min_denominator: 1.0e-08, max_step_norm: 0.5}
+  direction: vanilla
+  n_episodes: 1
+  n_steps: null
+  gamma: 0.99
+  behaviour_std: null  # on-policy: sample from π itself
+  policy_std: 0.5
+  max_importance_weight: 10.0
+  critic_ridge: 0.03
+  critic_forgetting: 0.9
+  critic_recursive: false
+  eval_freq: 1
+  n_eval_episodes: 10
+  on_nonfinite: raise
+  log_interval: 10
+  stats_window_size: 100
+  policy_kwargs: "dict(features='rbf', features_kwargs=dict(n_centres=5), init_scale=0.0)"
+
+# Thesis §3.4: 1800 trials × 1 episode × H = 100 steps, 100 RBF centres (10 × 10 over (θ, θ̇)).
+# TODO(lead): being tuned separately; for now the algorithm's defaults with 10 centres per dimension.
+CartPoleMDP-v0:
+  n_timesteps: 180000
+  policy: 'LinearPolicy'
+  n_envs: 1
+  step_rule: adaptive
+  step_rule_kwargs: {c: 0.05, form: linear, min_denominator: 1.0e-08, max_step_norm: 0.5}
+  direction: vanilla
+  n_episodes: 1
+  n_steps: null
+  gamma: 0.99
+  behaviour_std: null  # on-policy: sample from π itself
+  policy_std: 0.5
+  max_importance_weight: 10.0
+  critic_ridge: 0.03
+  critic_forgetting: 0.9
+  critic_recursive: false
+  eval_freq: 1
+  n_eval_episodes: 10
+  on_nonfinite: raise
+  log_interval: 10
+  stats_window_size: 100
+  policy_kwargs: "dict(features='rbf', features_kwargs=dict(n_centres=10), init_scale=0.0)"
+
+# Gymnasium's Pendulum-v1 (H = 200): 500 trials; 27 RBF centres (3 per dimension of (cos θ, sin θ, θ̇));
+# evaluated every 10 trials on 5 episodes so that evaluation does not dominate the run.
+# Not the default c = 0.05: Pendulum's rewards (down to -16 a step) make gᵀd large, so (c/√t) d/(gᵀd) hardly
+# moves θ and the return does not improve (ANDPG: -1053 -> -1120 mean episode reward); with c = 0.5 it learns
+# (ANDPG -1292 -> -354, ANSPG -1201 -> -329; the vanilla ADPG/ASPG only to about -950).
+Pendulum-v1:
+  n_timesteps: 100000
+  policy: 'LinearPolicy'
+  n_envs: 1
+  step_rule: adaptive
+  step_rule_kwargs: {c: 0.5, form: linear, min_denominator: 1.0e-08, max_step_norm: 0.5}
+  direction: vanilla
+  n_episodes: 1
+  n_steps: null
+  gamma: 0.99
+  behaviour_std: null  # on-policy: sample from π itself
+  policy_std: 0.5
+  max_importance_weight: 10.0
+  critic_ridge: 0.03
+  critic_forgetting: 0.9
+  critic_recursive: false
+  eval_freq: 10
+  n_eval_episodes: 5
+  on_nonfinite: raise
+  log_interval: 10
+  stats_window_size: 100
+  policy_kwargs: "dict(features='rbf', features_kwargs=dict(n_centres=3), init_scale=0.0)"
+
+# Gymnasium's MountainCarContinuous-v0 (H = 999, shorter once the car reaches the flag): 50 trials while
+# the car fails, more once it succeeds; 25 RBF centres (5 × 5); evaluated every 10 trials on 5 episodes.
+# Exploration is the hard part: σ = 1.0 (half the action range) instead of the default, since the
+# action penalty alone pulls the policy to a = 0 until an episode happens to reach the flag.
+MountainCarContinuous-v0:
+  n_timesteps: 50000
+  policy: 'LinearPolicy'
+  n_envs: 1
+  step_rule: adaptive
+  step_rule_kwargs: {c: 0.05, form: linear, min_denominator: 1.0e-08, max_step_norm: 0.5}
+  direction: vanilla
+  n_episodes: 1
+  n_steps: null
+  gamma: 0.99
+  behaviour_std: null  # on-policy: sample from π itself
+  policy_std: 1.0
+  max_importance_weight: 10.0
+  critic_ridge: 0.03
+  critic_forgetting: 0.9
+  critic_recursive: false
+  eval_freq: 10
+  n_eval_episodes: 5
+  on_nonfinite: raise
+  log_interval: 10
+  stats_window_size: 100
+  policy_kwargs: "dict(features='rbf', features_kwargs=dict(n_centres=5), init_scale=0.0)"
