@@ -13,22 +13,29 @@ from typing import Any
 from sb3_dpg import ALGORITHMS
 from sb3_dpg.common.base_class import LinearPolicyGradient
 
-# Momentum settings from the thesis's grid (μ ∈ {0.99, 0.995, 0.999}, α_t = 1/(t + b)).
-_MOMENTUM = {"momentum": 0.99, "b": 100.0}
+# Momentum settings tuned on ToyMDP-v0 (scripts/tune_step_rules.py momentum: 16 seeds × 200 trials,
+# μ ∈ {0.9, 0.99, 0.995, 0.999} × a ∈ {0.1, 1} × b ∈ {10, 100, 1000}, α_t = a/(t + b)). All four pick
+# α₁ ≈ 1e-3 with μ ≥ 0.99; the runners-up are within the seed noise (± 0.5-0.7 on the final return).
+# The adaptive rules keep their default c = 0.05 (max_step_norm 0.5): best or tied-best for all four
+# in the c sweep over {1/64, 0.05, 1/16, 1/4, 1, 4}.
+_DPG_MOMENTUM = {"momentum": 0.99, "a": 1.0, "b": 1000.0}
+_DPG_NESTEROV = {"momentum": 0.99, "a": 0.1, "b": 100.0}
+_SPG_MOMENTUM = {"momentum": 0.995, "a": 1.0, "b": 1000.0}
+_SPG_NESTEROV = {"momentum": 0.99, "a": 0.1, "b": 100.0}
 
 FIGURE_4_22: dict[str, tuple[str, dict[str, Any]]] = {
     "SPG": ("SPG", {}),
     "NSPG": ("NSPG", {}),
     "ASPG": ("ASPG", {}),
     "ANSPG": ("ANSPG", {}),
-    "SPG momentum": ("SPG", {"step_rule": "momentum", "step_rule_kwargs": dict(_MOMENTUM)}),
-    "SPG Nesterov": ("SPG", {"step_rule": "nesterov", "step_rule_kwargs": dict(_MOMENTUM)}),
+    "SPG momentum": ("SPG", {"step_rule": "momentum", "step_rule_kwargs": dict(_SPG_MOMENTUM)}),
+    "SPG Nesterov": ("SPG", {"step_rule": "nesterov", "step_rule_kwargs": dict(_SPG_NESTEROV)}),
     "DPG": ("DPG", {}),
     "NDPG": ("NDPG", {}),
     "ADPG": ("ADPG", {}),
     "ANDPG": ("ANDPG", {}),
-    "DPG momentum": ("DPG", {"step_rule": "momentum", "step_rule_kwargs": dict(_MOMENTUM)}),
-    "DPG Nesterov": ("DPG", {"step_rule": "nesterov", "step_rule_kwargs": dict(_MOMENTUM)}),
+    "DPG momentum": ("DPG", {"step_rule": "momentum", "step_rule_kwargs": dict(_DPG_MOMENTUM)}),
+    "DPG Nesterov": ("DPG", {"step_rule": "nesterov", "step_rule_kwargs": dict(_DPG_NESTEROV)}),
     "DPG σ=0": ("DPG", {"behaviour_std": 0.0}),
     "NDPG σ=0": ("NDPG", {"behaviour_std": 0.0}),
 }
