@@ -321,9 +321,11 @@ class AdaptiveStep(StepRule):
         estimate = estimate_at(theta)
         epsilon = self.schedule(self.t, estimate)
         metric = float(estimate.gradient @ estimate.direction)
-        guarded = not metric >= self.min_denominator
-        if guarded:
-            metric = self.min_denominator
+        if not metric > 0.0:
+            # gᵀd = wᵀMw >= 0 in exact arithmetic: a non-positive value means d carries no ascent, so no step.
+            return StepUpdate(np.zeros_like(estimate.direction), 0.0, estimate, True)
+        guarded = metric < self.min_denominator
+        metric = max(metric, self.min_denominator)
         scale = 1.0 / metric if self.form == "linear" else 0.5 / math.sqrt(metric)
         return StepUpdate(epsilon * scale * estimate.direction, epsilon * scale, estimate, guarded)
 
@@ -404,8 +406,9 @@ def make_step_rule(step_rule: str | StepRule | StepSchedule | float = "decay", *
     ========================  =====================================================  ==================
 
     For momentum and Nesterov, ``schedule`` names a schedule (default ``"decay"`` with ``a=1``,
-    the thesis's ``1/(t+b)``) and the remaining keywords go to it, e.g.
-    ``make_step_rule("nesterov", momentum=0.99, b=100)``. Every rule takes ``max_step_norm``.
+    ``b=1000``: the thesis's ``1/(t+b)``) and the remaining keywords go to it, e.g.
+    ``make_step_rule("nesterov", momentum=0.99, b=100)``. Every rule takes ``max_step_norm``
+    (``"adaptive"`` caps at 0.5 unless given ``None``).
 
     :param step_rule: a name above, a :class:`StepRule` (deep-copied), a :class:`StepSchedule`
         (plain ascent with it) or a float (a constant step size)
@@ -416,19 +419,19 @@ def make_step_rule(step_rule: str | StepRule | StepSchedule | float = "decay", *
         if kwargs:
             raise ValueError("step_rule_kwargs cannot be combined with a StepRule instance")
         return copy.deepcopy(step_rule)
+    if step_rule == "adaptive":
+        return AdaptiveStep(**kwargs)  # its own max_step_norm default (and an explicit None) apply
     kwargs = dict(kwargs)
     max_step_norm = kwargs.pop("max_step_norm", None)
     if isinstance(step_rule, StepSchedule) or (isinstance(step_rule, (int, float)) and not isinstance(step_rule, bool)):
         return GradientAscent(make_schedule(copy.deepcopy(step_rule), **kwargs), max_step_norm)
-    if step_rule == "adaptive":
-        if max_step_norm is not None:
-            kwargs["max_step_norm"] = max_step_norm
-        return AdaptiveStep(**kwargs)
     if step_rule in ("momentum", "nesterov"):
         momentum = kwargs.pop("momentum", 0.99)
         schedule = kwargs.pop("schedule", "decay")
         if schedule == "decay":
+            # 1/(t + 1000): the best shared setting of the Toy-MDP sweep (scripts/tune_step_rules.py).
             kwargs.setdefault("a", 1.0)
+            kwargs.setdefault("b", 1000.0)
         rule_class = NesterovMomentum if step_rule == "nesterov" else ClassicalMomentum
         return rule_class(make_schedule(schedule, **kwargs), momentum=momentum, max_step_norm=max_step_norm)
     if step_rule in ("constant", "decay", "modified", "adaptive_initial"):
