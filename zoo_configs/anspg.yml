@@ -77,7 +77,7 @@ GridWorldMDP-v0:
   policy_kwargs: "dict(features='rbf', features_kwargs=dict(n_centres=5), init_scale=0.0)"
 
 # Thesis §3.4: 1800 trials × 1 episode × H = 100 steps, 100 RBF centres (10 × 10 over (θ, θ̇)).
-# TODO(lead): being tuned separately; for now the algorithm's defaults with 10 centres per dimension.
+# The algorithm's defaults with 10 centres per dimension (only NDPG's step size was tuned for Cart Pole).
 CartPoleMDP-v0:
   n_timesteps: 180000
   policy: 'LinearPolicy'

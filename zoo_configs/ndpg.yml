@@ -73,13 +73,14 @@ GridWorldMDP-v0:
   policy_kwargs: "dict(features='rbf', features_kwargs=dict(n_centres=5), init_scale=0.0)"
 
 # Thesis §3.4: 1800 trials × 1 episode × H = 100 steps, 100 RBF centres (10 × 10 over (θ, θ̇)).
-# TODO(lead): being tuned separately; for now the algorithm's defaults with 10 centres per dimension.
+# Step 2/(t + 20) instead of the default 0.5/(t + 20): seeds 0-2 reach 51.9, 52.3, 52.6 by trial 1800
+# (the thesis's optimum is about 52); the default reaches 44.8, 45.4, 51.4.
 CartPoleMDP-v0:
   n_timesteps: 180000
   policy: 'LinearPolicy'
   n_envs: 1
   step_rule: decay
-  step_rule_kwargs: {a: 0.5, b: 20.0}
+  step_rule_kwargs: {a: 2.0, b: 20.0}
   direction: natural
   n_episodes: 1
   n_steps: null
