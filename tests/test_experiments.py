@@ -85,7 +85,9 @@ def test_resolve_algorithm_accepts_classes_and_figure_labels():
     algorithm, kwargs = resolve_algorithm("DPG momentum")
     merged = merge_params(kwargs, {"step_rule_kwargs": {"b": 10.0}})
     assert algorithm == "DPG" and merged["step_rule"] == "momentum"
-    assert merged["step_rule_kwargs"] == {"momentum": 0.99, "b": 10.0}  # deep merge keeps the momentum
+    # The deep merge replaces b and keeps the configuration's other step-rule settings.
+    assert merged["step_rule_kwargs"] == {**kwargs["step_rule_kwargs"], "b": 10.0}
+    assert "momentum" in merged["step_rule_kwargs"]
 
 
 def test_thesis_budgets():

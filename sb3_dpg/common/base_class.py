@@ -5,6 +5,7 @@ from __future__ import annotations
 import copy
 import dataclasses
 import io
+import math
 import pathlib
 import sys
 import time
@@ -33,6 +34,11 @@ from sb3_dpg.common.step_rules import DirectionEstimate, StepRule, make_step_rul
 SelfLinearPolicyGradient = TypeVar("SelfLinearPolicyGradient", bound="LinearPolicyGradient")
 
 DIRECTIONS = ("vanilla", "natural")
+
+
+def _norm(vector: np.ndarray) -> float:
+    """:return: ``‖vector‖₂``, computed as ``np.linalg.norm`` does for a 1-D array, without its checks"""
+    return math.sqrt(vector @ vector)
 
 
 class NonFiniteDataError(RuntimeError):
@@ -397,28 +403,39 @@ class LinearPolicyGradient(BaseAlgorithm):
         phi, psi = self._last_features
         weights_t = policy.weight_matrix.T
         sigma = self.behaviour_scale
+        # Bound methods and limits looked up once: this loop runs once per env step.
+        features, to_env_actions, standard_normal, add = (
+            policy.features,
+            policy.to_env_actions,
+            rng.standard_normal,
+            buffer.add,
+        )
+        n_envs = env.num_envs
+        max_steps = self.n_steps if self.n_steps is not None else sys.maxsize
+        max_episodes = self.n_episodes if self.n_steps is None else sys.maxsize
         episodes = steps = 0
         while True:
             mean = phi @ weights_t
-            actions = mean + sigma * rng.standard_normal(mean.shape) if sigma > 0 else mean
-            new_obs, rewards, dones, infos = env.step(policy.to_env_actions(actions))
-            self.num_timesteps += env.num_envs
+            actions = mean + sigma * standard_normal(mean.shape) if sigma > 0 else mean
+            new_obs, rewards, dones, infos = env.step(to_env_actions(actions))
+            self.num_timesteps += n_envs
             steps += 1
             callback.update_locals(locals())
             if not callback.on_step():
                 return False
             self._update_info_buffer(infos, dones)
-            new_phi, new_psi = policy.features(new_obs)
+            new_phi, new_psi = features(new_obs)
             next_psi = new_psi
-            if dones.any():
+            finished = np.count_nonzero(dones)  # a C call, unlike dones.any()
+            if finished:
                 next_psi = self._bootstrap_features(new_psi, dones, infos)
-                episodes += int(dones.sum())
-                self._episode_num += int(dones.sum())
-            buffer.add(phi, psi, next_psi, actions, mean, rewards)
+                episodes += finished
+                self._episode_num += finished
+            add(phi, psi, next_psi, actions, mean, rewards)
             phi, psi = new_phi, new_psi
             self._last_obs = new_obs  # type: ignore[assignment]
             self._last_episode_starts = dones
-            if (steps >= self.n_steps) if self.n_steps is not None else (episodes >= self.n_episodes):
+            if steps >= max_steps or episodes >= max_episodes:
                 break
         self._last_features = (phi, psi)
         callback.update_locals(locals())
@@ -439,10 +456,11 @@ class LinearPolicyGradient(BaseAlgorithm):
         return next_psi
 
     def _check_finite(self, batch: TrialBatch) -> bool:
+        # ndarray.all() rather than np.all(): the same test without the Python-level dispatch (every trial).
         bad_observation = not (
-            np.all(np.isfinite(batch.phi)) and np.all(np.isfinite(batch.psi)) and np.all(np.isfinite(batch.next_psi))
+            np.isfinite(batch.phi).all() and np.isfinite(batch.psi).all() and np.isfinite(batch.next_psi).all()
         )
-        bad_reward = not np.all(np.isfinite(batch.rewards))
+        bad_reward = not np.isfinite(batch.rewards).all()
         if not (bad_observation or bad_reward):
             return True
         # A non-finite observation makes the actions, and so the next rewards, non-finite too: name the cause first.
@@ -489,11 +507,11 @@ class LinearPolicyGradient(BaseAlgorithm):
         fit = fits[-1]
         record = self.logger.record
         record("train/n_updates", self._n_updates, exclude="tensorboard")
-        record("train/gradient_norm", float(np.linalg.norm(update.estimate.gradient)))
-        record("train/direction_norm", float(np.linalg.norm(update.estimate.direction)))
+        record("train/gradient_norm", _norm(update.estimate.gradient))
+        record("train/direction_norm", _norm(update.estimate.direction))
         record("train/step_size", update.step_size)
-        record("train/step_norm", float(np.linalg.norm(update.delta)))
-        record("train/theta_norm", float(np.linalg.norm(policy.theta)))
+        record("train/step_norm", _norm(update.delta))
+        record("train/theta_norm", _norm(policy.theta))
         record("train/critic_condition_number", fit.condition_number)
         record("train/critic_fallbacks", policy.critic.n_fallbacks)
         record("train/guard_events", self.step_rule.guard_events)

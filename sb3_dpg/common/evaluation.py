@@ -99,21 +99,34 @@ def _evaluate_batch(
     rng: np.random.Generator,
 ) -> Evaluation:
     states = mdp.sample_initial_states(n_episodes, rng)
+    # Rewards are stored per step and summed once at the end: updating running sums, lengths and the
+    # alive mask every step cost a third of an evaluation. Row 0 stays zero, so the sequential sums
+    # (np.add.accumulate) add the same terms in the same order, from 0.0, as running sums would.
+    rewards_by_step = np.zeros((horizon + 1, n_episodes))
+    discounts = np.zeros(horizon + 1)
     alive = np.ones(n_episodes, dtype=bool)
-    discounted = np.zeros(n_episodes)
-    undiscounted = np.zeros(n_episodes)
+    everyone_alive = True  # the thesis MDPs never terminate: no masking until an episode does
     lengths = np.zeros(n_episodes, dtype=int)
-    discount = 1.0
+    discount, steps, steps_all_alive = 1.0, 0, 0
     for _ in range(horizon):
         states, rewards, terminated = mdp.batch_step(states, act(mdp.observe(states)), rng)
-        rewards = np.where(alive, rewards, 0.0)
-        discounted += discount * rewards
-        undiscounted += rewards
-        lengths += alive
-        alive &= ~terminated
-        if not alive.any():
-            break
+        steps += 1
+        discounts[steps] = discount
+        if everyone_alive:
+            rewards_by_step[steps] = rewards
+            steps_all_alive += 1
+        else:
+            rewards_by_step[steps] = np.where(alive, rewards, 0.0)
+            lengths += alive
+        if np.count_nonzero(terminated):
+            alive &= ~terminated
+            everyone_alive = False
+            if not alive.any():
+                break
         discount *= gamma
+    lengths += steps_all_alive
+    discounted = np.add.accumulate(rewards_by_step[: steps + 1] * discounts[: steps + 1, None], axis=0)[-1]
+    undiscounted = np.add.accumulate(rewards_by_step[: steps + 1], axis=0)[-1]
     return Evaluation(discounted, undiscounted, lengths)
 
 

@@ -51,6 +51,11 @@ class RBFFeatures(FeatureMap):
     :param width_scale: widths are ``width_scale`` times the grid spacing per dimension
         (for random placement, the spacing of a grid with the same number of centres)
     :param rng: generator for random placement
+    :param cutoff: kernel values below this are set to 0 (0 keeps them). They carry no information,
+        but their products in the critic's statistics fall into the subnormal range, where float
+        arithmetic is ~100x slower: the LSTD-Q fit with 100 centres on one axis took 3x longer.
+        Only boxes spanning many widths produce such values (``½ Σ_d ((high_d - low_d)/w_d)² >
+        -log(cutoff)``, e.g. more than 20 centres on one axis); other maps skip the test entirely.
     """
 
     def __init__(
@@ -61,6 +66,7 @@ class RBFFeatures(FeatureMap):
         placement: str = "grid",
         width_scale: float = 1.0,
         rng: np.random.Generator | None = None,
+        cutoff: float = 1e-80,
     ) -> None:
         low = np.asarray(low, dtype=np.float64).reshape(-1)
         high = np.asarray(high, dtype=np.float64).reshape(-1)
@@ -75,6 +81,8 @@ class RBFFeatures(FeatureMap):
             raise ValueError(f"RBF bounds: every high must exceed low, got low={low}, high={high}")
         if width_scale <= 0:
             raise ValueError(f"width_scale must be positive, got {width_scale}")
+        if not 0.0 <= cutoff < 1.0:
+            raise ValueError(f"cutoff must be in [0, 1), got {cutoff}")
         dim = low.size
         if placement == "grid":
             counts = np.broadcast_to(np.asarray(n_centres, dtype=int), (dim,))
@@ -99,6 +107,9 @@ class RBFFeatures(FeatureMap):
         # Centres are stored pre-divided by the widths: one subtraction and one square per call.
         self.scaled_centres = np.ascontiguousarray(centres / self.widths)
         self.n_features = centres.shape[0]
+        self.cutoff = float(cutoff)
+        # Centres lie in the box, so an observation in it is at most the box's diagonal away from each.
+        self._truncates = self.cutoff > 0.0 and 0.5 * float(np.sum(((high - low) / self.widths) ** 2)) > -np.log(self.cutoff)
 
     @property
     def centres(self) -> np.ndarray:
@@ -106,8 +117,21 @@ class RBFFeatures(FeatureMap):
         return self.scaled_centres * self.widths
 
     def __call__(self, observations: np.ndarray) -> np.ndarray:
-        diff = (np.asarray(observations, dtype=np.float64) / self.widths)[:, None, :] - self.scaled_centres
-        return np.exp(-0.5 * np.einsum("ijk,ijk->ij", diff, diff))
+        # The division promotes float32 observations to float64 (the widths' dtype): no separate cast.
+        scaled = np.asarray(observations) / self.widths
+        if self.scaled_centres.shape[1] == 1:
+            # One dimension: the sum of squares has a single term, so squaring the (N, n) differences
+            # is bitwise the einsum below, at a fraction of its per-call cost (this runs every env step).
+            squares = scaled - self.scaled_centres.T
+            np.square(squares, out=squares)
+        else:
+            diff = scaled[:, None, :] - self.scaled_centres
+            squares = np.einsum("ijk,ijk->ij", diff, diff)
+        squares *= -0.5
+        features = np.exp(squares, out=squares)
+        if self._truncates:
+            features[features < self.cutoff] = 0.0
+        return features
 
     def arrays(self) -> dict[str, np.ndarray]:
         return {"scaled_centres": self.scaled_centres, "widths": self.widths}

@@ -97,6 +97,7 @@ class LinearPolicy(BasePolicy):
         low, high = action_space.low.astype(np.float64), action_space.high.astype(np.float64)
         self.action_centre = (high + low) / 2
         self.action_half_width = (high - low) / 2
+        self._unit_half_width = bool(np.all(self.action_half_width == 1.0))
         self._action_bounds = (low, high)
         # Rounding is monotone, so if the ends of [-1, 1] map exactly onto the bounds, every action
         # lands inside them; otherwise (some float64 boxes) centre ± half-width is one ulp outside.
@@ -159,7 +160,10 @@ class LinearPolicy(BasePolicy):
         """
         phi = self.feature_map(observations)
         if self._value_extends_policy:
-            psi = np.concatenate([phi, np.ones((phi.shape[0], 1))], axis=1)
+            # Filling an empty array costs a third of concatenating a column of ones (every env step).
+            psi = np.empty((phi.shape[0], phi.shape[1] + 1))
+            psi[:, :-1] = phi
+            psi[:, -1] = 1.0
         elif self.value_map is self.feature_map:
             psi = phi
         else:
@@ -185,7 +189,13 @@ class LinearPolicy(BasePolicy):
         :param actions: policy actions in the normalised box ``[-1, 1]^m`` (may lie outside it)
         :return: the env's actions: clipped to ``[-1, 1]`` and mapped affinely onto the action box
         """
-        env_actions = self.action_centre + self.action_half_width * np.clip(actions, -1.0, 1.0)
+        # minimum(maximum(.)) is np.clip's result (NaN included) at half its dispatch cost, and a unit
+        # half-width needs no product (1·a is a): this runs every env step.
+        clipped = np.minimum(np.maximum(actions, -1.0), 1.0)
+        if self._unit_half_width:
+            env_actions = self.action_centre + clipped
+        else:
+            env_actions = self.action_centre + self.action_half_width * clipped
         if self._clip_env_actions:
             np.clip(env_actions, *self._action_bounds, out=env_actions)
         return env_actions

@@ -238,7 +238,7 @@ class StepRule(ABC):
         self.t += 1
         update = self._step(theta, estimate_at)
         delta, guarded = update.delta, update.guarded
-        if not np.all(np.isfinite(delta)):
+        if not np.isfinite(delta).all():
             delta, guarded = np.zeros_like(delta), True
         elif self.max_step_norm is not None:
             norm = float(np.linalg.norm(delta))

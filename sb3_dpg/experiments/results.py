@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import contextlib
 import csv
+import functools
 import os
 import uuid
 from collections.abc import Iterable, Iterator, Mapping, Sequence
@@ -118,15 +119,17 @@ def load_results(path: str | os.PathLike[str]) -> pd.DataFrame:
     """
     import pandas as pd
 
+    # A hex run id such as "123e45678901" would otherwise be read as a number (or inf, merging runs).
+    read = functools.partial(pd.read_csv, dtype={"run_id": str}, low_memory=False)
     path = Path(path)
     if path.is_dir():
         combined = path / COMBINED_CSV
         if combined.is_file():
-            return pd.read_csv(combined)
+            return read(combined)
         run_files = sorted((path / RUNS_DIR).glob("*.csv"))
         if not run_files:
             raise FileNotFoundError(f"{path} holds neither {COMBINED_CSV} nor {RUNS_DIR}/*.csv: is it a results directory?")
-        return pd.concat([pd.read_csv(file) for file in run_files], ignore_index=True)
+        return pd.concat([read(file) for file in run_files], ignore_index=True)
     if not path.is_file():
         raise FileNotFoundError(f"No results at {path}")
-    return pd.read_csv(path)
+    return read(path)
