@@ -24,6 +24,7 @@ from stable_baselines3.common.save_util import open_path
 from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback
 from stable_baselines3.common.utils import safe_mean
 from stable_baselines3.common.vec_env import DummyVecEnv
+from threadpoolctl import threadpool_limits
 
 from sb3_dpg.common.buffers import TrialBatch, TrialBuffer
 from sb3_dpg.common.evaluation import evaluate_greedy
@@ -363,15 +364,18 @@ class LinearPolicyGradient(BaseAlgorithm):
         self.step_rule.plan(self.n_trials + self._planned_trials(total_timesteps - self.num_timesteps))
         callback.on_training_start(locals(), globals())
         trials_at_start = self.n_trials
-        while self.num_timesteps < total_timesteps:
-            if not self.collect_trial(callback):
-                break
-            self._update_current_progress_remaining(self.num_timesteps, total_timesteps)
-            self.train()
-            if self.eval_freq and self.n_trials % self.eval_freq == 0:
-                self.evaluate()
-            if (self.n_trials - trials_at_start) % log_interval == 0:
-                self.dump_logs()
+        # The critic's systems are small: a second BLAS thread only adds hand-off cost, which under
+        # load made one 201-unknown fit 300x slower (benchmarks/RESULTS.md, section d).
+        with threadpool_limits(limits=1, user_api="blas"):
+            while self.num_timesteps < total_timesteps:
+                if not self.collect_trial(callback):
+                    break
+                self._update_current_progress_remaining(self.num_timesteps, total_timesteps)
+                self.train()
+                if self.eval_freq and self.n_trials % self.eval_freq == 0:
+                    self.evaluate()
+                if (self.n_trials - trials_at_start) % log_interval == 0:
+                    self.dump_logs()
         callback.on_training_end()
         return self
 
