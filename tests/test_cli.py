@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import sys
 import types
+from importlib import resources
 
 import numpy as np
 import pandas as pd
@@ -143,3 +144,13 @@ def test_help(command, capsys):
     with pytest.raises(SystemExit) as error:
         build_parser().parse_args([command, "--help"])
     assert error.value.code == 0 and f"sb3-dpg {command}" in capsys.readouterr().out
+
+
+def test_train_reads_a_shipped_zoo_file_with_a_policy_kwargs_string(tmp_path):
+    # rl-zoo files write policy_kwargs as a Python expression string; --config must evaluate it.
+    config = resources.files("sb3_dpg.zoo_configs") / "ndpg.yml"
+    out = tmp_path / "zoo"
+    argv = ["train", "NDPG", "GridWorldMDP-v0", "--config", str(config), "--seeds", "1", "--timesteps", "100"]
+    code = main([*argv, "--out", str(out), "--no-save", "--workers", "1"])
+    assert code == 0
+    assert (out / "results.csv").is_file()

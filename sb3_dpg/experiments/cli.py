@@ -79,6 +79,8 @@ def load_config(path: str | Path, env_id: str) -> dict[str, Any]:
     """
     import yaml
 
+    from sb3_dpg.experiments.zoo import parse_policy_kwargs
+
     with open(path, encoding="utf-8") as stream:
         data = yaml.safe_load(stream) or {}
     if not isinstance(data, dict):
@@ -86,7 +88,10 @@ def load_config(path: str | Path, env_id: str) -> dict[str, Any]:
     section = data.get(env_id, data)
     if not isinstance(section, dict):
         raise ValueError(f"The {env_id!r} section of {path} must be a mapping")
-    return dict(section)
+    section = dict(section)
+    if "policy_kwargs" in section:
+        section["policy_kwargs"] = parse_policy_kwargs(section["policy_kwargs"])
+    return section
 
 
 def _slug(text: str) -> str:

@@ -148,6 +148,14 @@ class ZooConfig:
         return self.algorithm_class(env=self.make_env(seed), seed=seed, verbose=verbose, **kwargs)
 
 
+def parse_policy_kwargs(value: Any) -> Any:
+    """
+    :param value: ``policy_kwargs`` from a zoo file: rl-zoo writes it as a Python expression string
+    :return: the evaluated mapping (as rl-zoo evaluates it: only ``dict`` and the like in scope), or ``value``
+    """
+    return eval(value, dict(_POLICY_KWARGS_NAMES)) if isinstance(value, str) else value
+
+
 def hyperparams_to_config(algorithm: str, env_id: str, hyperparams: dict[str, Any]) -> ZooConfig:
     """
     Turn raw rl-zoo hyperparameters into a :class:`ZooConfig`, as rl-zoo's ``ExperimentManager``
@@ -170,8 +178,8 @@ def hyperparams_to_config(algorithm: str, env_id: str, hyperparams: dict[str, An
     n_timesteps = int(hyperparams.pop("n_timesteps"))
     n_envs = int(hyperparams.pop("n_envs", 1))
     env_kwargs = hyperparams.pop("env_kwargs", None) or {}
-    if isinstance(hyperparams.get("policy_kwargs"), str):
-        hyperparams["policy_kwargs"] = eval(hyperparams["policy_kwargs"], dict(_POLICY_KWARGS_NAMES))
+    if "policy_kwargs" in hyperparams:
+        hyperparams["policy_kwargs"] = parse_policy_kwargs(hyperparams["policy_kwargs"])
     return ZooConfig(zoo_name(algorithm), env_id, n_timesteps, n_envs, env_kwargs, hyperparams)
 
 
