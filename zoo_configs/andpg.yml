@@ -71,8 +71,8 @@ GridWorldMDP-v0:
   policy_kwargs: "dict(features='rbf', features_kwargs=dict(n_centres=5), init_scale=0.0)"
 
 # Thesis §3.4: 1800 trials × 1 episode × H = 100 steps, 100 RBF centres (10 × 10 over (θ, θ̇)).
-# The algorithm's defaults with 10 centres per dimension: without tuning, ANDPG reaches 52.6 and 52.8
-# (seeds 0, 1) within 260 trials, then wanders (finals 31.2, 44.9) as the adaptive step grows.
+# The algorithm's defaults with 10 centres per dimension: untuned, ANDPG ends at 52.02 [51.63, 52.30]
+# over 3 seeds (`sb3-dpg reproduce 4-24`, docs/RESULTS.md), the thesis's optimum of about 52.
 CartPoleMDP-v0:
   n_timesteps: 180000
   policy: 'LinearPolicy'

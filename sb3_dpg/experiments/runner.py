@@ -19,7 +19,7 @@ import numpy as np
 from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.vec_env import DummyVecEnv
 
-from sb3_dpg import ALGORITHMS
+from sb3_dpg import ALGORITHMS, __version__
 from sb3_dpg.common.base_class import LinearPolicyGradient
 from sb3_dpg.experiments.configurations import FIGURE_4_22
 from sb3_dpg.experiments.results import MODELS_DIR, MONITOR_DIR, flatten_params
@@ -135,9 +135,15 @@ class RunSpec:
             raise ValueError(f"n_envs must be an integer >= 1, got {self.n_envs!r}")
 
     def content(self) -> dict[str, Any]:
-        """:return: everything that determines the run's result (what :attr:`run_id` hashes)"""
+        """
+        :return: everything that determines the run's result (what :attr:`run_id` hashes): a Figure 4-22
+            label's resolved settings and the package version count too, so a resumed sweep never
+            reuses runs made with other settings or other class defaults
+        """
         return {
             "algorithm": self.algorithm,
+            "resolved": resolve_algorithm(self.algorithm)[1],
+            "version": __version__,
             "env_id": self.env_id,
             "seed": int(self.seed),
             "total_timesteps": int(self.total_timesteps),
@@ -169,7 +175,8 @@ class RunSpec:
         :param data: the output of :meth:`to_dict`
         :return: the spec
         """
-        return cls(**dict(data))
+        derived = ("resolved", "version")  # recorded for the reader, recomputed by content()
+        return cls(**{key: value for key, value in data.items() if key not in derived})
 
     def row_prefix(self) -> dict[str, Any]:
         """:return: the columns that identify this run in each of its rows"""
