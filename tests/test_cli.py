@@ -2,15 +2,12 @@
 
 from __future__ import annotations
 
-import sys
-import types
 from importlib import resources
 
 import numpy as np
 import pandas as pd
 import pytest
 
-import sb3_dpg.experiments
 from sb3_dpg.experiments.cli import build_parser, main, parse_grid_values, parse_value
 from sb3_dpg.experiments.plotting import bootstrap_ci
 from sb3_dpg.experiments.results import load_results
@@ -122,21 +119,18 @@ def test_config_file(tmp_path):
     assert results["trial"].max() == 3 and (results["behaviour_std"] == 0.2).all()
 
 
-def test_reproduce_hook(tmp_path, monkeypatch, capsys):
-    calls = []
-    figures = types.ModuleType("sb3_dpg.experiments.figures")
-    figures.reproduce = lambda figure, out_dir, seeds=None, workers=None, quick=False: calls.append(
-        (figure, out_dir, seeds, workers, quick)
-    )
-    monkeypatch.setitem(sys.modules, "sb3_dpg.experiments.figures", figures)
-    monkeypatch.setattr(sb3_dpg.experiments, "figures", figures, raising=False)
-    assert main(["reproduce", "4-5", "--out", str(tmp_path), "--seeds", "3", "--quick"]) == 0
-    assert calls == [("4-5", tmp_path, 3, None, True)]
+def test_reproduce_passes_its_options_and_rejects_unknown_figures(tmp_path, monkeypatch, capsys):
+    from sb3_dpg.experiments import figures
 
-    monkeypatch.setitem(sys.modules, "sb3_dpg.experiments.figures", None)
-    monkeypatch.delattr(sb3_dpg.experiments, "figures")
-    assert main(["reproduce", "4-5"]) == 2
-    assert "needs sb3_dpg.experiments.figures" in capsys.readouterr().err
+    calls = []
+    monkeypatch.setattr(figures, "reproduce", lambda figure, out_dir, **options: calls.append((figure, out_dir, options)))
+    assert main(["reproduce", "4-5", "--out", str(tmp_path), "--seeds", "3", "--quick", "--force"]) == 0
+    assert calls == [("4-5", tmp_path, {"seeds": 3, "workers": None, "quick": True, "force": True})]
+
+    with pytest.raises(SystemExit) as error:
+        main(["reproduce", "9-99"])
+    assert error.value.code == 2 and "Unknown figure '9-99'" in capsys.readouterr().err
+    assert len(calls) == 1
 
 
 @pytest.mark.parametrize("command", ["train", "sweep", "plot", "reproduce"])

@@ -244,19 +244,15 @@ def _plot(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
 
 
 def _reproduce(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
-    try:
-        from sb3_dpg.experiments import figures
-    except ModuleNotFoundError as error:
-        if error.name != "sb3_dpg.experiments.figures":
-            raise
-        print("sb3-dpg reproduce needs sb3_dpg.experiments.figures, which this installation does not have.", file=sys.stderr)
-        return 2
-    reproduce = getattr(figures, "reproduce", None)
-    if reproduce is None:
-        print("sb3_dpg.experiments.figures has no reproduce() function.", file=sys.stderr)
-        return 2
+    from sb3_dpg.experiments import figures
+
+    if args.figure != "all":
+        try:
+            figures.get_recipe(args.figure)
+        except ValueError as error:
+            parser.error(str(error))
     out = Path(args.out or Path("results") / _slug(f"figure-{args.figure}"))
-    outcome = reproduce(args.figure, out, seeds=args.seeds, workers=args.workers, quick=args.quick)
+    outcome = figures.reproduce(args.figure, out, seeds=args.seeds, workers=args.workers, quick=args.quick, force=args.force)
     return outcome if isinstance(outcome, int) else 0
 
 
@@ -366,6 +362,7 @@ def build_parser() -> argparse.ArgumentParser:
     reproduce.add_argument("--seeds", type=int, metavar="N", help="seeds (default: the thesis's)")
     reproduce.add_argument("--workers", type=int, metavar="K", help="parallel worker processes (default: all cores)")
     reproduce.add_argument("--quick", action="store_true", help="a small budget, for a smoke test")
+    reproduce.add_argument("--force", action="store_true", help="rerun finished runs instead of resuming")
     reproduce.set_defaults(handler=_reproduce, subparser=reproduce)
     return parser
 
