@@ -430,7 +430,7 @@ class LinearPolicyGradient(BaseAlgorithm):
             self._update_info_buffer(infos, dones)
             new_phi, new_psi = features(new_obs)
             next_psi = new_psi
-            finished = np.count_nonzero(dones)  # a C call, unlike dones.any()
+            finished = np.count_nonzero(dones)  # the count and the test in one call
             if finished:
                 next_psi = self._bootstrap_features(new_psi, dones, infos)
                 episodes += finished
