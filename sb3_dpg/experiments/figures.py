@@ -556,6 +556,8 @@ def format_figure_summary(table: pd.DataFrame) -> str:
     :param table: the output of :func:`summarise`
     :return: an aligned plain-text table: final return, early and late means with their CIs, area
     """
+    from sb3_dpg.experiments.plotting import format_text_table
+
     early = int(table["early_trials"].iloc[0]) if len(table) else 0
     late = int(table["late_from_trial"].iloc[0]) if len(table) else 0
     final = int(table["final_trial"].iloc[0]) if len(table) else 0
@@ -584,10 +586,7 @@ def format_figure_summary(table: pd.DataFrame) -> str:
         )
         for row in table.itertuples()
     ]
-    widths = [max(len(cell) for cell in column) for column in zip(header, *lines, strict=True)]
-    return "\n".join(
-        "  ".join(cell.ljust(width) for cell, width in zip(line, widths, strict=True)).rstrip() for line in (header, *lines)
-    )
+    return format_text_table(header, lines)
 
 
 def _distinguish_curves(figure: Figure, n_curves: int) -> None:

@@ -6,7 +6,7 @@ per configuration (needs the ``plot`` extra: matplotlib and pandas).
 from __future__ import annotations
 
 import os
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -257,6 +257,15 @@ def format_summary(table: pd.DataFrame, confidence: float = 0.95) -> str:
         )
         for row in table.itertuples()
     ]
+    return format_text_table(header, lines)
+
+
+def format_text_table(header: Sequence[str], lines: Sequence[Sequence[str]]) -> str:
+    """
+    :param header: the column titles
+    :param lines: the rows, as strings
+    :return: the columns left-aligned and padded to their widest cell
+    """
     widths = [max(len(cell) for cell in column) for column in zip(header, *lines, strict=True)]
     return "\n".join(
         "  ".join(cell.ljust(width) for cell, width in zip(line, widths, strict=True)).rstrip() for line in (header, *lines)
