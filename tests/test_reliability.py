@@ -400,7 +400,7 @@ def test_save_load_round_trip_is_exact(tmp_path: Path, step_rule: str, recursive
     # The step rule's whole state (t, velocity, schedule, guard counter), and both generators.
     assert loaded.step_rule.t == model.step_rule.t == 5
     assert_same_state(loaded.step_rule, model.step_rule, "step_rule")
-    assert_same_state(loaded._rng, model._rng, "_rng")
+    assert_same_state(loaded._behaviour_noise, model._behaviour_noise, "_behaviour_noise")
     assert_same_state(loaded._eval_rng, model._eval_rng, "_eval_rng")
     assert (loaded.n_trials, loaded.num_timesteps, loaded.eval_history) == (
         model.n_trials,

@@ -371,7 +371,7 @@ def test_natural_step_is_invariant_to_feature_scale(policy_class: type[LinearPol
 @pytest.mark.parametrize("rule", ["momentum", "nesterov"])
 def test_algorithm_refits_the_critic_at_the_lookahead_point(rule: str) -> None:
     model = DPG("ToyMDP-v0", step_rule=rule, step_rule_kwargs=dict(momentum=0.9, b=20.0), seed=0, eval_freq=0)
-    fit_critic = model.policy.fit_critic
+    fit_critic = model.policy.fit_critic_deferred
     points: list[tuple[np.ndarray, np.ndarray]] = []
 
     def spy(*args, theta=None, **kwargs):
@@ -380,7 +380,7 @@ def test_algorithm_refits_the_critic_at_the_lookahead_point(rule: str) -> None:
         points.append((theta.copy(), expected))
         return fit_critic(*args, theta=theta, **kwargs)
 
-    model.policy.fit_critic = spy
+    model.policy.fit_critic_deferred = spy
     model.learn(100)
     assert len(points) == 5  # one critic fit per trial
     for theta, expected in points:

@@ -18,7 +18,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 from stable_baselines3.common.base_class import BaseAlgorithm
-from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.callbacks import BaseCallback, ConvertCallback
 from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.save_util import open_path
 from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback
@@ -27,8 +27,9 @@ from stable_baselines3.common.vec_env import DummyVecEnv
 from threadpoolctl import threadpool_limits
 
 from sb3_dpg.common.buffers import TrialBatch, TrialBuffer
-from sb3_dpg.common.evaluation import evaluate_greedy
+from sb3_dpg.common.evaluation import GreedyEvaluator
 from sb3_dpg.common.features import check_observation_space
+from sb3_dpg.common.noise import BlockNormalNoise
 from sb3_dpg.common.policies import LinearPolicy, check_action_space
 from sb3_dpg.common.step_rules import DirectionEstimate, StepRule, make_step_rule
 
@@ -205,7 +206,7 @@ class LinearPolicyGradient(BaseAlgorithm):
         self.log_interval = log_interval
         self.n_trials = 0
         self.eval_history: list[dict[str, float]] = []
-        self._rng: np.random.Generator | None = None
+        self._behaviour_noise: BlockNormalNoise | None = None
         self._eval_rng: np.random.Generator | None = None
         if _init_setup_model:
             self._setup_model()
@@ -275,13 +276,18 @@ class LinearPolicyGradient(BaseAlgorithm):
 
     def _setup_model(self) -> None:
         self._check_spaces(self.observation_space, self.action_space)
-        if self._rng is None:  # a loaded model keeps its generators' state
+        legacy_generator = self.__dict__.pop("_rng", None)  # files of sb3-dpg 0.1.0 saved the generator itself
+        if legacy_generator is not None and self._behaviour_noise is None:
+            self._behaviour_noise = BlockNormalNoise(legacy_generator)
+        if self._behaviour_noise is None:  # a loaded model keeps its generators' state
             self.set_random_seed(self.seed)
         self.policy = self.policy_class(  # type: ignore[assignment]
             self.observation_space, self.action_space, None, **{**self._policy_kwargs(), **self.policy_kwargs}
         )
-        self._trial_buffer = TrialBuffer(self.policy.n_features, self.policy.value_map.n_features, self.policy.action_dim)
-        self._last_features: tuple[np.ndarray, np.ndarray] | None = None
+        self._trial_buffer = TrialBuffer(self.policy.feature_map)
+        self._last_phi: np.ndarray | None = None
+        self._pending_diagnostics: tuple[Any, Any, int] | None = None
+        self._evaluator: GreedyEvaluator | None = None
         self._warned_no_eval = False
 
     def set_random_seed(self, seed: int | None = None) -> None:
@@ -293,17 +299,18 @@ class LinearPolicyGradient(BaseAlgorithm):
         """
         super().set_random_seed(seed)
         behaviour, evaluation = np.random.SeedSequence(seed).spawn(2)
-        self._rng = np.random.default_rng(behaviour)
+        self._behaviour_noise = BlockNormalNoise(behaviour)
         self._eval_rng = np.random.default_rng(evaluation)
-        self._last_features = None
+        self._last_phi = None
 
     def _excluded_save_params(self) -> list[str]:
-        return [*super()._excluded_save_params(), "eval_env", "_trial_buffer", "_last_features"]
+        transient = ["eval_env", "_trial_buffer", "_last_phi", "_pending_diagnostics", "_evaluator"]
+        return [*super()._excluded_save_params(), *transient]
 
     def set_env(self, env: GymEnv, force_reset: bool = True) -> None:
         """See SB3's ``set_env``; the cached features of the last observation are dropped too."""
         super().set_env(env, force_reset)
-        self._last_features = None
+        self._last_phi = None
 
     @classmethod
     def load(  # type: ignore[override]
@@ -376,6 +383,7 @@ class LinearPolicyGradient(BaseAlgorithm):
                     self.evaluate()
                 if (self.n_trials - trials_at_start) % log_interval == 0:
                     self.dump_logs()
+        self._record_train_diagnostics()  # the last update's values stay in the logger, as SB3's would
         callback.on_training_end()
         return self
 
@@ -398,71 +406,62 @@ class LinearPolicyGradient(BaseAlgorithm):
         :param callback: called after every vectorised step
         :return: ``False`` if the callback stopped training
         """
-        assert self.env is not None and self._last_obs is not None and self._rng is not None
-        env, policy, buffer, rng = self.env, self.policy, self._trial_buffer, self._rng
-        buffer.reset()
+        assert self.env is not None and self._last_obs is not None and self._behaviour_noise is not None
+        env, policy, buffer = self.env, self.policy, self._trial_buffer
         callback.on_rollout_start()
-        if self._last_features is None:
-            self._last_features = policy.features(self._last_obs)
-        phi, psi = self._last_features
+        if self._last_phi is None:
+            self._last_phi = policy.feature_map(self._last_obs)
+        phi = self._last_phi
+        buffer.reset(self._last_obs, phi)  # type: ignore[arg-type]
         weights_t = policy.weight_matrix.T
-        sigma = self.behaviour_scale
-        # Bound methods and limits looked up once: this loop runs once per env step.
-        features, to_env_actions, standard_normal, add = (
-            policy.features,
-            policy.to_env_actions,
-            rng.standard_normal,
-            buffer.add,
-        )
         n_envs = env.num_envs
+        sigma = self.behaviour_scale
+        noise = self._behaviour_noise.rows((n_envs, policy.action_dim), sigma) if sigma > 0 else None
+        # Without callbacks, SB3 calls an empty ConvertCallback: skipping it (and the locals() it is
+        # handed) saves a tenth of the loop. Bound methods are looked up once: this runs every env step.
+        inert_callback = isinstance(callback, ConvertCallback) and callback.callback is None
+        feature_map, to_env_actions, record, step = policy.feature_map, policy.to_env_actions, buffer.steps.append, env.step
         max_steps = self.n_steps if self.n_steps is not None else sys.maxsize
         max_episodes = self.n_episodes if self.n_steps is None else sys.maxsize
         episodes = steps = 0
-        while True:
-            mean = phi @ weights_t
-            actions = mean + sigma * standard_normal(mean.shape) if sigma > 0 else mean
-            new_obs, rewards, dones, infos = env.step(to_env_actions(actions))
+        new_obs, dones = self._last_obs, self._last_episode_starts
+        while steps < max_steps and episodes < max_episodes:
+            mean = phi.dot(weights_t)  # bitwise phi @ weights_t (both BLAS), at half the dispatch cost
+            actions = mean if noise is None else mean + next(noise)
+            new_obs, rewards, dones, infos = step(to_env_actions(actions))
             self.num_timesteps += n_envs
             steps += 1
-            callback.update_locals(locals())
-            if not callback.on_step():
-                return False
-            self._update_info_buffer(infos, dones)
-            new_phi, new_psi = features(new_obs)
-            next_psi = new_psi
-            finished = np.count_nonzero(dones)  # the count and the test in one call
+            if not inert_callback:
+                callback.update_locals(locals())
+                if not callback.on_step():
+                    # The env has moved on: the next trial starts from where it is.
+                    self._last_obs, self._last_phi, self._last_episode_starts = new_obs, None, dones
+                    return False
+            phi = feature_map(new_obs)
+            record((new_obs, phi, mean, actions, rewards))
+            # One env: indexing is a tenth of count_nonzero, the count and the test in one call.
+            finished = int(dones[0]) if n_envs == 1 else np.count_nonzero(dones)
             if finished:
-                next_psi = self._bootstrap_features(new_psi, dones, infos)
+                # Monitor reports episodes (and is_success) only in the infos of finished ones.
+                self._update_info_buffer(infos, dones)
+                buffer.end_episodes(dones, infos)
                 episodes += finished
                 self._episode_num += finished
-            add(phi, psi, next_psi, actions, mean, rewards)
-            phi, psi = new_phi, new_psi
-            self._last_obs = new_obs  # type: ignore[assignment]
-            self._last_episode_starts = dones
-            if steps >= max_steps or episodes >= max_episodes:
-                break
-        self._last_features = (phi, psi)
-        callback.update_locals(locals())
+        self._last_obs, self._last_phi, self._last_episode_starts = new_obs, phi, dones  # type: ignore[assignment]
+        if not inert_callback:
+            callback.update_locals(locals())
         callback.on_rollout_end()
         return True
 
-    def _bootstrap_features(self, new_psi: np.ndarray, dones: np.ndarray, infos: list[dict[str, Any]]) -> np.ndarray:
-        # A finished env has already been reset: its row of new_psi belongs to the next episode.
-        # A time-limit cut-off bootstraps from the terminal observation; a true terminal state does not.
-        next_psi = new_psi.copy()
-        for index in np.flatnonzero(dones):
-            info = infos[index]
-            if info.get("TimeLimit.truncated", False) and "terminal_observation" in info:
-                terminal = np.asarray(info["terminal_observation"])[None]
-                next_psi[index] = self.policy.features(terminal)[1][0]
-            else:
-                next_psi[index] = 0.0
-        return next_psi
-
     def _check_finite(self, batch: TrialBatch) -> bool:
-        # ndarray.all() rather than np.all(): the same test without the Python-level dispatch (every trial).
+        # A finite sum has finite terms, so one reduction per array clears the usual case; only a
+        # non-finite sum (which may also be an overflow) is examined element by element.
+        # The observations are checked themselves: RBF features of an infinite one are finite (zero).
+        total = batch.observations.sum() + batch.phi.sum() + batch.next_psi.sum() + batch.rewards.sum()
+        if math.isfinite(total):
+            return True
         bad_observation = not (
-            np.isfinite(batch.phi).all() and np.isfinite(batch.psi).all() and np.isfinite(batch.next_psi).all()
+            np.isfinite(batch.observations).all() and np.isfinite(batch.phi).all() and np.isfinite(batch.next_psi).all()
         )
         bad_reward = not np.isfinite(batch.rewards).all()
         if not (bad_observation or bad_reward):
@@ -480,8 +479,14 @@ class LinearPolicyGradient(BaseAlgorithm):
         return False
 
     def train(self) -> None:
-        """One actor update from the trial buffer: critic fit, direction, step rule."""
-        batch = self._trial_buffer.batch()
+        """
+        One actor update from the trial buffer: critic fit, direction, step rule.
+
+        The ``train/`` diagnostics of the update are written to the logger when it dumps (and at
+        the end of ``learn``): SB3's ``record`` keeps only the last value before a dump, so
+        computing them for every trial would be thrown away but for one in ``log_interval``.
+        """
+        batch = self._trial_buffer.batch(self.policy.value_features)
         if not self._check_finite(batch):
             return
         policy = self.policy
@@ -491,7 +496,7 @@ class LinearPolicyGradient(BaseAlgorithm):
         behaviour_std = self.behaviour_scale
 
         def estimate_at(theta: np.ndarray) -> DirectionEstimate:
-            fit, gradient = policy.fit_critic(
+            fit, gradient = policy.fit_critic_deferred(
                 batch.phi,
                 batch.psi,
                 batch.next_psi,
@@ -502,24 +507,35 @@ class LinearPolicyGradient(BaseAlgorithm):
                 theta=theta,
             )
             fits.append(fit)
-            return DirectionEstimate(gradient, fit.compatible_weights if natural else gradient)
+            if natural:
+                return DirectionEstimate(gradient, fit.compatible_weights)
+            vanilla = gradient()
+            return DirectionEstimate(vanilla, vanilla)
 
-        update = self.step_rule.step(policy.theta.copy(), estimate_at)
-        policy.theta += update.delta
+        theta = policy.theta  # updated in place through a local: setting a torch Module attribute costs more than the sum
+        update = self.step_rule.step(theta.copy(), estimate_at)
+        theta += update.delta
         self.n_trials += 1
         self._n_updates += 1
-        fit = fits[-1]
+        self._pending_diagnostics = (update, fits[-1], len(batch))
+
+    def _record_train_diagnostics(self) -> None:
+        """Write the last update's ``train/`` values to the logger (once per update)."""
+        if self._pending_diagnostics is None:
+            return
+        update, fit, batch_size = self._pending_diagnostics
+        self._pending_diagnostics = None
         record = self.logger.record
         record("train/n_updates", self._n_updates, exclude="tensorboard")
         record("train/gradient_norm", _norm(update.estimate.gradient))
         record("train/direction_norm", _norm(update.estimate.direction))
         record("train/step_size", update.step_size)
         record("train/step_norm", _norm(update.delta))
-        record("train/theta_norm", _norm(policy.theta))
+        record("train/theta_norm", _norm(self.policy.theta))
         record("train/critic_condition_number", fit.condition_number)
-        record("train/critic_fallbacks", policy.critic.n_fallbacks)
+        record("train/critic_fallbacks", self.policy.critic.n_fallbacks)
         record("train/guard_events", self.step_rule.guard_events)
-        record("train/batch_size", len(batch))
+        record("train/batch_size", batch_size)
         for key, value in self.step_rule.diagnostics().items():
             record(f"train/{key}", value)
 
@@ -555,12 +571,15 @@ class LinearPolicyGradient(BaseAlgorithm):
         if eval_env is None:
             return None
         assert self._eval_rng is not None
-        result = evaluate_greedy(self.policy.act, eval_env, self.n_eval_episodes, self.gamma, self._eval_rng)
+        if self._evaluator is None or self._evaluator.env is not eval_env:
+            self._evaluator = GreedyEvaluator(eval_env)
+        result = self._evaluator(self.policy.greedy_actions(), self.n_eval_episodes, self.gamma, self._eval_rng)
+        returns = result.discounted_returns
         entry = {
             "trial": self.n_trials,
             "timesteps": self.num_timesteps,
-            "discounted_return": float(result.discounted_returns.mean()),
-            "discounted_return_std": float(result.discounted_returns.std()),
+            "discounted_return": float(returns.mean()),
+            "discounted_return_std": float(returns.std()),
             "mean_reward": float(result.returns.mean()),
         }
         self.eval_history.append(entry)
@@ -570,8 +589,9 @@ class LinearPolicyGradient(BaseAlgorithm):
         return entry
 
     def dump_logs(self) -> None:
-        """Write the ``time/`` and ``rollout/`` statistics and dump the logger."""
+        """Write the ``train/``, ``time/`` and ``rollout/`` statistics and dump the logger."""
         assert self.ep_info_buffer is not None
+        self._record_train_diagnostics()
         time_elapsed = max((time.time_ns() - self.start_time) / 1e9, sys.float_info.epsilon)
         fps = int((self.num_timesteps - self._num_timesteps_at_start) / time_elapsed)
         self.logger.record("time/trials", self.n_trials, exclude="tensorboard")

@@ -1,8 +1,10 @@
-"""The batch of transitions one learning trial collects."""
+"""The transitions of one learning trial, collected step by step and assembled once."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -10,9 +12,11 @@ import numpy as np
 @dataclass(frozen=True)
 class TrialBatch:
     """
-    Transitions of one trial, with the features computed while acting (never recomputed).
+    Transitions of one trial, rows ordered by step, then env (row ``t·n_envs + i``).
 
-    :param phi: policy features ``φ(s_t)``, ``(T, n)``
+    :param observations: every observation the trial saw: ``s_0 … s_T`` of each env, then the
+        terminal observations of episodes cut off by a time limit
+    :param phi: policy features ``φ(s_t)``, ``(T, n)``, as computed while acting
     :param psi: baseline features ``ψ(s_t)``, ``(T, n_ψ)``
     :param next_psi: ``ψ(s_{t+1})``, zero rows where ``s_{t+1}`` is a true terminal state
     :param actions: behaviour actions before clipping, ``(T, m)``
@@ -20,6 +24,7 @@ class TrialBatch:
     :param rewards: ``(T,)``
     """
 
+    observations: np.ndarray
     phi: np.ndarray
     psi: np.ndarray
     next_psi: np.ndarray
@@ -31,62 +36,107 @@ class TrialBatch:
         return len(self.rewards)
 
 
+#: ``value_features(observations, phi) -> psi``: the baseline features of observations whose
+#: policy features are known (see :meth:`~sb3_dpg.common.policies.LinearPolicy.value_features`).
+ValueFeatures = Callable[[np.ndarray, np.ndarray], np.ndarray]
+
+
 class TrialBuffer:
     """
-    Growable, preallocated storage for one trial's transitions.
+    One trial's steps, kept as a list of the per-step arrays and stacked once per trial.
 
-    :param n_features: width of ``φ``
-    :param n_value: width of ``ψ``
-    :param action_dim: action dimension
-    :param capacity: initial number of rows (doubled when full)
+    Appending one tuple per step costs a twentieth of writing five rows into preallocated
+    storage, and what is derived from the steps -- ``ψ(s_t)``, ``ψ(s_{t+1})`` -- is computed once
+    for the whole trial: ``ψ(s_{t+1})`` is the next step's ``ψ(s_t)``, except where an episode
+    ended. The arrays recorded must not be modified afterwards (a VecEnv returns fresh ones).
+
+    :param feature_map: the policy features ``φ``, for the terminal observations of cut-off episodes
     """
 
-    def __init__(self, n_features: int, n_value: int, action_dim: int, capacity: int = 256) -> None:
-        self._widths = {
-            "phi": n_features,
-            "psi": n_value,
-            "next_psi": n_value,
-            "actions": action_dim,
-            "behaviour_mean": action_dim,
-        }
-        self._allocate(max(int(capacity), 1))
-        self.size = 0
+    def __init__(self, feature_map: Callable[[np.ndarray], np.ndarray]) -> None:
+        self.feature_map = feature_map
+        self.reset(np.zeros((0, 0)), np.zeros((0, 0)))
 
-    def _allocate(self, capacity: int) -> None:
-        old = getattr(self, "_arrays", None)
-        self._arrays = {name: np.empty((capacity, width)) for name, width in self._widths.items()}
-        self._arrays["rewards"] = np.empty(capacity)
-        if old is not None:
-            for name, array in old.items():
-                self._arrays[name][: self.size] = array[: self.size]
-        self.capacity = capacity
+    def reset(self, observations: np.ndarray, phi: np.ndarray) -> None:
+        """
+        Start a trial from the current observations and their policy features.
 
-    def reset(self) -> None:
-        """Empty the buffer (storage is kept)."""
-        self.size = 0
+        :param observations: ``s_0``, one row per env
+        :param phi: ``φ(s_0)``
+        """
+        self.n_envs = len(observations)
+        self.start = (observations, phi)
+        #: One ``(s_{t+1}, φ(s_{t+1}), behaviour mean, action, reward)`` per vectorised step, each with a row per env.
+        self.steps: list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = []
+        # Rows of finished episodes: true terminal states, and time-limit cut-offs with their terminal observations.
+        self.terminal_rows: list[int] = []
+        self.cut_off_rows: list[int] = []
+        self.cut_off_observations: list[np.ndarray] = []
+
+    def __len__(self) -> int:
+        return len(self.steps) * self.n_envs
 
     def add(
         self,
-        phi: np.ndarray,
-        psi: np.ndarray,
-        next_psi: np.ndarray,
-        actions: np.ndarray,
+        new_observations: np.ndarray,
+        new_phi: np.ndarray,
         behaviour_mean: np.ndarray,
+        actions: np.ndarray,
         rewards: np.ndarray,
     ) -> None:
-        """Append one vectorised step: every argument has one row per environment."""
-        start, stop = self.size, self.size + len(rewards)
-        if stop > self.capacity:
-            self._allocate(max(2 * self.capacity, stop))
-        arrays = self._arrays
-        arrays["phi"][start:stop] = phi
-        arrays["psi"][start:stop] = psi
-        arrays["next_psi"][start:stop] = next_psi
-        arrays["actions"][start:stop] = actions
-        arrays["behaviour_mean"][start:stop] = behaviour_mean
-        arrays["rewards"][start:stop] = rewards
-        self.size = stop
+        """Append one vectorised step (the loop appends to :attr:`steps` itself): one row per env."""
+        self.steps.append((new_observations, new_phi, behaviour_mean, actions, rewards))
 
-    def batch(self) -> TrialBatch:
-        """:return: views of the stored rows"""
-        return TrialBatch(**{name: array[: self.size] for name, array in self._arrays.items()})
+    def end_episodes(self, dones: np.ndarray, infos: list[dict[str, Any]]) -> None:
+        """
+        Record the episodes that the last added step finished.
+
+        A finished env has already been reset, so its row of the next observations belongs to the
+        next episode: a time-limit cut-off bootstraps from the terminal observation instead, and
+        a true terminal state from nothing (``ψ(s_{t+1}) = 0``).
+
+        :param dones: the step's done flags
+        :param infos: the step's infos (``TimeLimit.truncated``, ``terminal_observation``)
+        """
+        first_row = (len(self.steps) - 1) * self.n_envs
+        for index in np.flatnonzero(dones):
+            info = infos[index]
+            if info.get("TimeLimit.truncated", False) and "terminal_observation" in info:
+                self.cut_off_rows.append(first_row + int(index))
+                self.cut_off_observations.append(np.asarray(info["terminal_observation"]).reshape(1, -1))
+            else:
+                self.terminal_rows.append(first_row + int(index))
+
+    def batch(self, value_features: ValueFeatures) -> TrialBatch:
+        """
+        :param value_features: ``ψ`` of observations given their ``φ``
+        :return: the trial's transitions
+        """
+        n_rows, n_envs = len(self), self.n_envs
+        new_observations, new_phi, behaviour_mean, actions, rewards = zip(*self.steps, strict=True)
+        observations = [self.start[0], *new_observations]
+        phi = [self.start[1], *new_phi]
+        if self.cut_off_observations:
+            # Terminal observations ride along as extra rows: one feature call for all of them.
+            terminals = np.concatenate(self.cut_off_observations)
+            observations.append(terminals)
+            phi.append(self.feature_map(terminals))
+        all_observations = np.concatenate(observations)
+        all_phi = np.concatenate(phi)
+        psi = value_features(all_observations, all_phi)
+        next_psi = psi[n_envs : n_rows + n_envs]
+        if self.terminal_rows or self.cut_off_rows:
+            next_psi = next_psi.copy()  # its rows at episode ends are also the next episodes' ψ(s_0)
+            if self.terminal_rows:
+                next_psi[self.terminal_rows] = 0.0
+            if self.cut_off_rows:
+                next_psi[self.cut_off_rows] = psi[n_rows + n_envs :]
+        return TrialBatch(
+            observations=all_observations,
+            phi=all_phi[:n_rows],
+            psi=psi[:n_rows],
+            next_psi=next_psi,
+            actions=np.concatenate(actions),
+            behaviour_mean=np.concatenate(behaviour_mean),
+            rewards=np.concatenate(rewards, dtype=np.float64),
+        )

@@ -64,6 +64,52 @@ def batch_dynamics_of(env: gym.Env) -> tuple[BatchDynamics, int] | None:
     return layer, int(horizon if horizon is not None else layer.horizon)
 
 
+class GreedyEvaluator:
+    """
+    Runs the greedy policy on one evaluation environment, repeatedly.
+
+    What does not change between evaluations -- whether the env has batch dynamics (a runtime
+    ``Protocol`` check costs more than a batched step) and the discount of each step -- is worked
+    out once, for an evaluation every trial.
+
+    :param env: the evaluation environment (not the training env)
+    """
+
+    def __init__(self, env: gym.Env) -> None:
+        self.env = env
+        self.batched = batch_dynamics_of(env)
+        self._discounts: dict[tuple[float, int], np.ndarray] = {}
+
+    def discounts(self, gamma: float, horizon: int) -> np.ndarray:
+        """:return: ``[0, 1, γ, γ², …]`` (``horizon + 1`` entries), each the running product, as a loop would form it"""
+        key = (gamma, horizon)
+        if key not in self._discounts:
+            discounts = np.zeros(horizon + 1)
+            discount = 1.0
+            for step in range(1, horizon + 1):
+                discounts[step] = discount
+                discount *= gamma
+            self._discounts[key] = discounts
+        return self._discounts[key]
+
+    def __call__(
+        self, act: Callable[[np.ndarray], np.ndarray], n_episodes: int, gamma: float, rng: np.random.Generator
+    ) -> Evaluation:
+        """
+        Run ``n_episodes`` greedy episodes from the start distribution (see :func:`evaluate_greedy`).
+
+        :param act: maps observations ``(N, obs_dim)`` to clipped actions ``(N, action_dim)``
+        :param n_episodes: number of episodes
+        :param gamma: discount factor of the reported discounted return
+        :param rng: generator for the start states and the transition noise
+        :return: the episodes' returns
+        """
+        if self.batched is None:
+            return _evaluate_sequential(act, self.env, n_episodes, gamma, rng)
+        mdp, horizon = self.batched
+        return _evaluate_batch(act, mdp, horizon, n_episodes, self.discounts(gamma, horizon), rng)
+
+
 def evaluate_greedy(
     act: Callable[[np.ndarray], np.ndarray],
     env: gym.Env,
@@ -75,7 +121,8 @@ def evaluate_greedy(
     Run the greedy policy for ``n_episodes`` episodes from the start distribution.
 
     Environments with batch dynamics (the thesis's MDPs) advance all episodes together in numpy;
-    any other env is stepped one episode at a time through the Gymnasium API.
+    any other env is stepped one episode at a time through the Gymnasium API. To evaluate on the
+    same env many times, keep a :class:`GreedyEvaluator`.
 
     :param act: maps observations ``(N, obs_dim)`` to clipped actions ``(N, action_dim)``
     :param env: the evaluation environment (not the training env)
@@ -84,10 +131,7 @@ def evaluate_greedy(
     :param rng: generator for the start states and the transition noise
     :return: the episodes' returns
     """
-    batched = batch_dynamics_of(env)
-    if batched is not None:
-        return _evaluate_batch(act, *batched, n_episodes, gamma, rng)
-    return _evaluate_sequential(act, env, n_episodes, gamma, rng)
+    return GreedyEvaluator(env)(act, n_episodes, gamma, rng)
 
 
 def _evaluate_batch(
@@ -95,7 +139,7 @@ def _evaluate_batch(
     mdp: BatchDynamics,
     horizon: int,
     n_episodes: int,
-    gamma: float,
+    discounts: np.ndarray,
     rng: np.random.Generator,
 ) -> Evaluation:
     states = mdp.sample_initial_states(n_episodes, rng)
@@ -103,15 +147,15 @@ def _evaluate_batch(
     # alive mask every step cost a third of an evaluation. Row 0 stays zero, so the sequential sums
     # (np.add.accumulate) add the same terms in the same order, from 0.0, as running sums would.
     rewards_by_step = np.zeros((horizon + 1, n_episodes))
-    discounts = np.zeros(horizon + 1)
     alive = np.ones(n_episodes, dtype=bool)
     everyone_alive = True  # the thesis MDPs never terminate: no masking until an episode does
     lengths = np.zeros(n_episodes, dtype=int)
-    discount, steps, steps_all_alive = 1.0, 0, 0
+    steps, steps_all_alive = 0, 0
+    # ``act`` returns actions inside the box, which the thesis MDPs can step without re-checking them.
+    batch_step, observe = getattr(mdp, "batch_step_unchecked", mdp.batch_step), mdp.observe
     for _ in range(horizon):
-        states, rewards, terminated = mdp.batch_step(states, act(mdp.observe(states)), rng)
+        states, rewards, terminated = batch_step(states, act(observe(states)), rng)
         steps += 1
-        discounts[steps] = discount
         if everyone_alive:
             rewards_by_step[steps] = rewards
             steps_all_alive += 1
@@ -123,7 +167,6 @@ def _evaluate_batch(
             everyone_alive = False
             if not alive.any():
                 break
-        discount *= gamma
     lengths += steps_all_alive
     discounted = np.add.accumulate(rewards_by_step[: steps + 1] * discounts[: steps + 1, None], axis=0)[-1]
     undiscounted = np.add.accumulate(rewards_by_step[: steps + 1], axis=0)[-1]

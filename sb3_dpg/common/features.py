@@ -109,6 +109,8 @@ class RBFFeatures(FeatureMap):
         self.n_features = centres.shape[0]
         self.cutoff = float(cutoff)
         # Centres lie in the box, so an observation in it is at most the box's diagonal away from each.
+        self._one_dimensional = dim == 1
+        self._centre_row = self.scaled_centres.T  # a view: loading new centres in place updates it
         self._truncates = self.cutoff > 0.0 and 0.5 * float(np.sum(((high - low) / self.widths) ** 2)) > -np.log(self.cutoff)
 
     @property
@@ -117,14 +119,17 @@ class RBFFeatures(FeatureMap):
         return self.scaled_centres * self.widths
 
     def __call__(self, observations: np.ndarray) -> np.ndarray:
-        # The division promotes float32 observations to float64 (the widths' dtype): no separate cast.
-        scaled = np.asarray(observations) / self.widths
-        if self.scaled_centres.shape[1] == 1:
+        observations = np.asarray(observations)
+        if self._one_dimensional:
             # One dimension: the sum of squares has a single term, so squaring the (N, n) differences
             # is bitwise the einsum below, at a fraction of its per-call cost (this runs every env step).
-            squares = scaled - self.scaled_centres.T
+            # One observation is divided as a Python float: the same IEEE division, without an array call.
+            scaled = observations.item() / self.widths.item() if observations.size == 1 else observations / self.widths
+            squares = scaled - self._centre_row
             np.square(squares, out=squares)
         else:
+            # The division promotes float32 observations to float64 (the widths' dtype): no separate cast.
+            scaled = observations / self.widths
             diff = scaled[:, None, :] - self.scaled_centres
             squares = np.einsum("ijk,ijk->ij", diff, diff)
         squares *= -0.5

@@ -145,15 +145,14 @@ class LSTDQCritic:
         return self._finish(solution, 1.0 / rcond if rcond > 0 else np.inf, fallback)
 
     def _solve(self, A: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, float, bool]:
-        # LU with LAPACK's O(k²) condition estimate: a full SVD per trial would cost more than the fit.
-        lu, piv, info = lapack.dgetrf(A)
+        # LU solve with LAPACK's O(k²) condition estimate from the same factors: a full SVD per trial
+        # would cost more than the fit. The solution of a near-singular system is discarded below.
+        lu, _, solution, info = lapack.dgesv(A, b)
         rcond = 0.0
         if info == 0:
-            rcond, _ = lapack.dgecon(lu, np.abs(A).sum(axis=0).max())
-            if rcond >= self.rcond_threshold:
-                solution, _ = lapack.dgetrs(lu, piv, b[:, None])
-                if np.isfinite(solution).all():
-                    return solution[:, 0], rcond, False
+            rcond, _ = lapack.dgecon(lu, lapack.dlange("1", A))
+            if rcond >= self.rcond_threshold and np.isfinite(solution).all():
+                return solution, rcond, False
         return self._least_squares(A, b), rcond, True
 
     def _least_squares(self, A: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -199,9 +198,10 @@ class LSTDQCritic:
 
     def _finish(self, solution: np.ndarray, condition_number: float, fallback: bool) -> CriticFit:
         self.weights[...] = solution
+        # Views of the fresh solution, not of self.weights: a later fit (Nesterov's look-ahead) overwrites those.
         return CriticFit(
-            compatible_weights=self.weights[: self.n_compatible].copy(),
-            value_weights=self.weights[self.n_compatible :].copy(),
+            compatible_weights=solution[: self.n_compatible],
+            value_weights=solution[self.n_compatible :],
             condition_number=float(condition_number),
             fallback=bool(fallback),
         )

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from abc import abstractmethod
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -98,6 +99,7 @@ class LinearPolicy(BasePolicy):
         self.action_centre = (high + low) / 2
         self.action_half_width = (high - low) / 2
         self._unit_half_width = bool(np.all(self.action_half_width == 1.0))
+        self._unit_box = self._unit_half_width and not np.any(self.action_centre)
         self._action_bounds = (low, high)
         # Rounding is monotone, so if the ends of [-1, 1] map exactly onto the bounds, every action
         # lands inside them; otherwise (some float64 boxes) centre ± half-width is one ulp outside.
@@ -155,25 +157,26 @@ class LinearPolicy(BasePolicy):
     def features(self, observations: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """
         :param observations: ``(N, obs_dim)``
-        :return: policy features ``φ(s)`` and baseline features ``ψ(s)``, computed once; NaN rows
-            for non-finite observations
+        :return: policy features ``φ(s)`` and baseline features ``ψ(s)``, computed once
         """
         phi = self.feature_map(observations)
+        return phi, self.value_features(observations, phi)
+
+    def value_features(self, observations: np.ndarray, phi: np.ndarray) -> np.ndarray:
+        """
+        :param observations: ``(N, obs_dim)``
+        :param phi: their policy features ``φ(s)``, so that ``ψ = [φ, 1]`` does not recompute them
+        :return: the baseline features ``ψ(s)``, ``(N, n_ψ)``
+        """
         if self._value_extends_policy:
-            # Filling an empty array costs a third of concatenating a column of ones (every env step).
+            # Filling an empty array costs a third of concatenating a column of ones.
             psi = np.empty((phi.shape[0], phi.shape[1] + 1))
             psi[:, :-1] = phi
             psi[:, -1] = 1.0
-        elif self.value_map is self.feature_map:
-            psi = phi
-        else:
-            psi = self.value_map(observations)
-        if not np.isfinite(observations).all():
-            # RBF features of an infinite observation are exactly 0 and would pass for data: mark such
-            # rows NaN so that the learner's finiteness check (``on_nonfinite``) sees them.
-            invalid = ~np.isfinite(observations).reshape(len(phi), -1).all(axis=1)[:, None]
-            phi, psi = np.where(invalid, np.nan, phi), np.where(invalid, np.nan, psi)
-        return phi, psi
+            return psi
+        if self.value_map is self.feature_map:
+            return phi
+        return self.value_map(observations)
 
     def mean_actions(self, phi: np.ndarray, theta: np.ndarray | None = None) -> np.ndarray:
         """
@@ -190,8 +193,10 @@ class LinearPolicy(BasePolicy):
         :return: the env's actions: clipped to ``[-1, 1]`` and mapped affinely onto the action box
         """
         # minimum(maximum(.)) is np.clip's result (NaN included) at half its dispatch cost, and a unit
-        # half-width needs no product (1·a is a): this runs every env step.
+        # half-width needs no product (1·a is a), nor a zero centre a sum: this runs every env step.
         clipped = np.minimum(np.maximum(actions, -1.0), 1.0)
+        if self._unit_box:
+            return clipped
         if self._unit_half_width:
             env_actions = self.action_centre + clipped
         else:
@@ -199,6 +204,14 @@ class LinearPolicy(BasePolicy):
         if self._clip_env_actions:
             np.clip(env_actions, *self._action_bounds, out=env_actions)
         return env_actions
+
+    def greedy_actions(self) -> Callable[[np.ndarray], np.ndarray]:
+        """
+        :return: observations ``(N, obs_dim)`` -> env actions of ``μ_θ``, like ``act(obs)``, with
+            ``Θᵀ`` looked up once: for an evaluation's batched steps at a fixed θ
+        """
+        feature_map, weights_t, to_env_actions = self.feature_map, self.weight_matrix.T, self.to_env_actions
+        return lambda observations: to_env_actions(feature_map(observations) @ weights_t)
 
     def act(self, observations: np.ndarray, deterministic: bool = True) -> np.ndarray:
         """
@@ -307,8 +320,28 @@ class LinearPolicy(BasePolicy):
         :param theta: the parameters to evaluate (default: the current θ)
         :return: the critic fit and ``g``
         """
+        fit, gradient = self.fit_critic_deferred(phi, psi, next_psi, rewards, actions, behaviour_mean, behaviour_std, theta)
+        return fit, gradient()
+
+    def fit_critic_deferred(
+        self,
+        phi: np.ndarray,
+        psi: np.ndarray,
+        next_psi: np.ndarray,
+        rewards: np.ndarray,
+        actions: np.ndarray,
+        behaviour_mean: np.ndarray,
+        behaviour_std: float,
+        theta: np.ndarray | None = None,
+    ) -> tuple[CriticFit, Callable[[], np.ndarray]]:
+        """
+        :meth:`fit_critic` with ``g`` left to a function: the natural direction is ``w`` itself, so
+        ``g`` is formed only if a step rule or the logger asks for it.
+
+        :return: the critic fit and a function returning ``g``
+        """
         mean = self.mean_actions(phi, theta)
         compatible = self.compatible_features(phi, actions, mean)
         rho = self.importance_weights(actions, mean, behaviour_mean, behaviour_std)
         fit = self.critic.fit(compatible, psi, next_psi, rewards, rho)
-        return fit, self.gradient(phi, compatible, fit.compatible_weights, rho)
+        return fit, lambda: self.gradient(phi, compatible, fit.compatible_weights, rho)

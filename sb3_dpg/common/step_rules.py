@@ -19,17 +19,31 @@ from typing import Any
 import numpy as np
 
 
-@dataclass(frozen=True)
 class DirectionEstimate:
     """
     What one critic fit says about the objective at a parameter vector.
 
-    :param gradient: the policy-gradient estimate ``g``
+    :param gradient: the policy-gradient estimate ``g``, or a function that computes it when first
+        asked for: a natural step needs only ``w``, so ``g`` is formed only for the rules and the
+        logger that read it
     :param direction: the update direction ``d`` (``g`` for vanilla, ``w`` for natural)
     """
 
-    gradient: np.ndarray
-    direction: np.ndarray
+    __slots__ = ("_gradient", "direction")
+
+    def __init__(self, gradient: np.ndarray | Callable[[], np.ndarray], direction: np.ndarray) -> None:
+        self._gradient = gradient
+        self.direction = direction
+
+    @property
+    def gradient(self) -> np.ndarray:
+        """:return: ``g``"""
+        if callable(self._gradient):
+            self._gradient = self._gradient()
+        return self._gradient
+
+    def __repr__(self) -> str:
+        return f"DirectionEstimate(gradient={self.gradient!r}, direction={self.direction!r})"
 
 
 EstimateFn = Callable[[np.ndarray], DirectionEstimate]

@@ -18,6 +18,8 @@ class LinearDeterministicPolicy(LinearPolicy):
     """
 
     def compatible_features(self, phi: np.ndarray, actions: np.ndarray, mean: np.ndarray) -> np.ndarray:
+        if self.action_dim == 1:
+            return (actions - mean) * phi  # the same products, without the outer-product reshaping
         return ((actions - mean)[:, :, None] * phi[:, None, :]).reshape(len(phi), self.n_params)
 
     def gradient(
