@@ -279,9 +279,10 @@ def bench_sb3(algo: str, n_steps: int, train_steps: int | None) -> dict[str, Any
 
 def scaling_rows(counts: tuple[int, ...], episodes: int, budget_s: float, cutoff: float | None) -> list[dict[str, Any]]:
     """
-    Median seconds of ``NDPG.train()`` (LSTD-Q fit, natural direction, decay step, logging) on a
-    trial buffer the algorithm itself filled on the Toy MDP, with ``n`` RBF centres on the 1-D state
-    box (the LSTD system has ``2n + 1`` unknowns). Runs in the calling process.
+    Median seconds of ``NDPG.train()`` (the trial's ψ and next-ψ, LSTD-Q fit, natural direction,
+    decay step) plus writing its ``train/`` diagnostics to the logger (which ``learn`` does once per
+    dump), on a trial buffer the algorithm itself filled on the Toy MDP, with ``n`` RBF centres on
+    the 1-D state box (the LSTD system has ``2n + 1`` unknowns). Runs in the calling process.
     """
     warnings.simplefilter("ignore")
     rows = []
@@ -296,12 +297,13 @@ def scaling_rows(counts: tuple[int, ...], episodes: int, budget_s: float, cutoff
         while len(times) < 5 or (time.perf_counter() < deadline and len(times) < 500):
             start = time.perf_counter()
             model.train()
+            model._record_train_diagnostics()
             times.append(time.perf_counter() - start)
         rows.append(
             {
                 "n_features": n,
                 "system_size": 2 * n + 1,
-                "trial_rows": len(model._trial_buffer.batch()),
+                "trial_rows": len(model._trial_buffer),
                 "ms_median": 1e3 * statistics.median(times),
                 "ms_best": 1e3 * min(times),
                 "calls": len(times),
@@ -530,7 +532,7 @@ def report(results: dict[str, Any]) -> str:
         f"MlpPolicy {td3['hyperparameters']['policy_kwargs']}, one torch thread. Speed-ups divide µs per step by "
         f"DPG/NDPG's learn() without evaluation (section b, {n} steps).",
         "",
-        "## (d) one train() (LSTD-Q fit + natural step + logging), NDPG, n RBF centres on the Toy box",
+        "## (d) one train() (trial assembly + LSTD-Q fit + natural step + logging), NDPG, n RBF centres on the Toy box",
         "",
     ]
     scaling = results["scaling"]

@@ -32,6 +32,9 @@ class BatchMDP(gym.Env[np.ndarray, np.ndarray], abc.ABC):
 
     #: Episode length used by the thesis, and ``max_episode_steps`` at registration.
     horizon: ClassVar[int]
+    #: Whether ``terminated`` can ever be true. The thesis MDPs end only by the time limit, which
+    #: lets a batched evaluation skip the per-step termination bookkeeping.
+    can_terminate: ClassVar[bool] = False
     metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array"], "render_fps": 10}
 
     observation_space: spaces.Box

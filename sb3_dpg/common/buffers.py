@@ -118,7 +118,8 @@ class TrialBuffer:
         phi = [self.start[1], *new_phi]
         if self.cut_off_observations:
             # Terminal observations ride along as extra rows: one feature call for all of them.
-            terminals = np.concatenate(self.cut_off_observations)
+            cut_off = self.cut_off_observations
+            terminals = cut_off[0] if len(cut_off) == 1 else np.concatenate(cut_off)
             observations.append(terminals)
             phi.append(self.feature_map(terminals))
         all_observations = np.concatenate(observations)

@@ -18,7 +18,12 @@ _TRANSPARENT_WRAPPERS = (TimeLimit, OrderEnforcing, PassiveEnvChecker, Monitor)
 
 @runtime_checkable
 class BatchDynamics(Protocol):
-    """An environment whose dynamics advance a whole batch of episodes in one numpy step."""
+    """
+    An environment whose dynamics advance a whole batch of episodes in one numpy step.
+
+    Optional: ``batch_step_unchecked`` (``batch_step`` for float64 states and actions already in the
+    box) and ``can_terminate = False`` (episodes end only by the time limit) make evaluation cheaper.
+    """
 
     horizon: int
 
@@ -147,12 +152,16 @@ def _evaluate_batch(
     # alive mask every step cost a third of an evaluation. Row 0 stays zero, so the sequential sums
     # (np.add.accumulate) add the same terms in the same order, from 0.0, as running sums would.
     rewards_by_step = np.zeros((horizon + 1, n_episodes))
-    alive = np.ones(n_episodes, dtype=bool)
-    everyone_alive = True  # the thesis MDPs never terminate: no masking until an episode does
-    lengths = np.zeros(n_episodes, dtype=int)
-    steps, steps_all_alive = 0, 0
     # ``act`` returns actions inside the box, which the thesis MDPs can step without re-checking them.
     batch_step, observe = getattr(mdp, "batch_step_unchecked", mdp.batch_step), mdp.observe
+    if not getattr(mdp, "can_terminate", True):
+        for step in range(1, horizon + 1):
+            states, rewards_by_step[step], _ = batch_step(states, act(observe(states)), rng)
+        return _returns(rewards_by_step, discounts, np.full(n_episodes, horizon))
+    alive = np.ones(n_episodes, dtype=bool)
+    everyone_alive = True  # no masking until an episode terminates
+    lengths = np.zeros(n_episodes, dtype=int)
+    steps, steps_all_alive = 0, 0
     for _ in range(horizon):
         states, rewards, terminated = batch_step(states, act(observe(states)), rng)
         steps += 1
@@ -168,8 +177,12 @@ def _evaluate_batch(
             if not alive.any():
                 break
     lengths += steps_all_alive
-    discounted = np.add.accumulate(rewards_by_step[: steps + 1] * discounts[: steps + 1, None], axis=0)[-1]
-    undiscounted = np.add.accumulate(rewards_by_step[: steps + 1], axis=0)[-1]
+    return _returns(rewards_by_step[: steps + 1], discounts[: steps + 1], lengths)
+
+
+def _returns(rewards_by_step: np.ndarray, discounts: np.ndarray, lengths: np.ndarray) -> Evaluation:
+    discounted = np.add.accumulate(rewards_by_step * discounts[:, None], axis=0)[-1]
+    undiscounted = np.add.accumulate(rewards_by_step, axis=0)[-1]
     return Evaluation(discounted, undiscounted, lengths)
 
 

@@ -130,17 +130,17 @@ class LSTDQCritic:
         weighted = features if sample_weights is None else features * sample_weights[:, None]
         if self.recursive:
             return self._fit_recursive(features, weighted, next_value, rewards)
-        A = weighted.T @ features
+        # The statistics are formed in place in the saved arrays; the ridge goes on a copy.
+        A = np.matmul(weighted.T, features, out=self.A)
         A[:, self.n_compatible :] -= self.gamma * (weighted.T @ next_value)
-        b = weighted.T @ rewards
+        b = np.matmul(weighted.T, rewards, out=self.b)
         if self._carry is not None:
             A += self._carry[0]
             b += self._carry[1]
-        self.A[...] = A
-        self.b[...] = b
         if self.ridge:
+            A = A.copy()
             # A strided view of the diagonal: a tenth of the cost of fancy indexing with diag_indices_from.
-            A.flat[:: A.shape[0] + 1] += self.ridge
+            A.ravel()[:: A.shape[0] + 1] += self.ridge
         solution, rcond, fallback = self._solve(A, b)
         return self._finish(solution, 1.0 / rcond if rcond > 0 else np.inf, fallback)
 

@@ -20,6 +20,9 @@ class BlockNormalNoise:
     :param block_size: values drawn per call of the generator
     """
 
+    #: Rows scaled at a time: a trial uses tens of them.
+    window_rows = 64
+
     def __init__(self, seed: int | np.random.SeedSequence | None = None, block_size: int = 512) -> None:
         if block_size < 1:
             raise ValueError(f"block_size must be >= 1, got {block_size}")
@@ -43,6 +46,7 @@ class BlockNormalNoise:
                 self._values = np.concatenate([self._values[self._position :], fresh])
                 self._position = 0
                 available = len(self._values) // size
+            available = min(available, self.window_rows)
             start = self._position
             scaled = scale * self._values[start : start + available * size].reshape(available, *shape)
             for index, row in enumerate(scaled, start=1):

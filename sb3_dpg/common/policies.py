@@ -192,9 +192,13 @@ class LinearPolicy(BasePolicy):
         :param actions: policy actions in the normalised box ``[-1, 1]^m`` (may lie outside it)
         :return: the env's actions: clipped to ``[-1, 1]`` and mapped affinely onto the action box
         """
-        # minimum(maximum(.)) is np.clip's result (NaN included) at half its dispatch cost, and a unit
-        # half-width needs no product (1·a is a), nor a zero centre a sum: this runs every env step.
-        clipped = np.minimum(np.maximum(actions, -1.0), 1.0)
+        # This runs every env step. One action inside the box (NaN fails the test) needs no clipping;
+        # otherwise minimum(maximum(.)) is np.clip's result (NaN included) at half its dispatch cost.
+        # A unit half-width needs no product (1·a is a), nor a zero centre a sum.
+        if actions.size == 1 and -1.0 <= actions.item() <= 1.0:
+            clipped = actions.copy()  # a new array, as clipping gives: the caller keeps ``actions``
+        else:
+            clipped = np.minimum(np.maximum(actions, -1.0), 1.0)
         if self._unit_box:
             return clipped
         if self._unit_half_width:
