@@ -182,6 +182,74 @@ def bench_learn(n_steps: int, repeats: int) -> dict[str, Any]:
     return {"n_steps": n_steps, "repeats": repeats, "rows": rows}
 
 
+#: The parts of learn() that section (f) times, in the order they are reported.
+PROFILE_PARTS = (
+    "env.step (DummyVecEnv + Monitor)",
+    "acting and recording (collect_trial - env.step)",
+    "trial assembly (ψ, next-ψ; TrialBuffer.batch)",
+    "LSTD-Q fit (critic.fit)",
+    "rest of train() (checks, direction, step rule)",
+    "evaluation (evaluate)",
+    "logging (dump_logs)",
+    "rest of learn()",
+)
+
+
+def profile_learn(name: str, n_steps: int, evaluate: bool) -> dict[str, float]:
+    """
+    Section (f): where ``learn()``'s time goes, in µs per env step. Each part is wrapped in a
+    ``perf_counter`` timer, which adds about a tenth of a µs per call (once per env step for
+    ``env.step``), so the parts add up to slightly more than an untimed run.
+    """
+    model = ALGORITHMS[name](ENV_ID, seed=0, eval_freq=1 if evaluate else 0, n_eval_episodes=10)
+    seconds: dict[str, float] = {}
+
+    def timed(owner: Any, attribute: str, label: str) -> None:
+        inner = getattr(owner, attribute)
+
+        def wrapper(*args: Any, **kwargs: Any) -> Any:
+            start = time.perf_counter()
+            try:
+                return inner(*args, **kwargs)
+            finally:
+                seconds[label] = seconds.get(label, 0.0) + time.perf_counter() - start
+
+        setattr(owner, attribute, wrapper)
+
+    timed(model.env, "step", "env")
+    timed(model, "collect_trial", "collect")
+    timed(model._trial_buffer, "batch", "batch")
+    timed(model.policy.critic, "fit", "fit")
+    timed(model, "train", "train")
+    timed(model, "evaluate", "evaluate")
+    timed(model, "dump_logs", "dump")
+    with Clock() as clock:
+        model.learn(n_steps)
+    get = seconds.get
+    parts = [
+        get("env", 0.0),
+        get("collect", 0.0) - get("env", 0.0),
+        get("batch", 0.0),
+        get("fit", 0.0),
+        get("train", 0.0) - get("batch", 0.0) - get("fit", 0.0),
+        get("evaluate", 0.0),
+        get("dump", 0.0),
+    ]
+    parts.append(clock.wall - sum(parts))
+    per_step = {label: 1e6 * part / n_steps for label, part in zip(PROFILE_PARTS, parts, strict=True)}
+    return {"total": 1e6 * clock.wall / n_steps, **per_step}
+
+
+def bench_profile(n_steps: int, repeats: int) -> dict[str, Any]:
+    """Section (f) for NDPG and DPG with and without evaluation: the repeat with the smallest total."""
+    out = {}
+    for name, evaluate in (("NDPG", False), ("NDPG", True), ("DPG", False), ("DPG", True)):
+        runs = [profile_learn(name, n_steps, evaluate) for _ in range(repeats)]
+        out[learn_key(name, evaluate)] = min(runs, key=lambda run: run["total"])
+    floor = min(time_floor(n_steps).wall for _ in range(repeats))
+    return {"n_steps": n_steps, "floor_us_per_step": 1e6 * floor / n_steps, "rows": out}
+
+
 # ----------------------------------------------------------------------------------------------
 # (c) SB3 TD3 and DDPG
 # ----------------------------------------------------------------------------------------------
@@ -483,6 +551,26 @@ def evaluate_targets(results: dict[str, Any]) -> list[dict[str, Any]]:
     return out
 
 
+def profile_table(profile: dict[str, Any]) -> list[str]:
+    """:return: the markdown lines of section (f)"""
+    keys = list(profile["rows"])
+    lines = [
+        "| part | " + " | ".join(keys) + " |",
+        "|---|" + "---:|" * len(keys),
+    ]
+    for part in (*PROFILE_PARTS, "total"):
+        cells = " | ".join(f"{profile['rows'][key][part]:.1f}" for key in keys)
+        lines.append(f"| {'**total**' if part == 'total' else part} | {cells} |")
+    lines += [
+        "",
+        f"{profile['n_steps']} steps, wall time, the fastest of the repeats; the floor (a) of this section's own runs is "
+        f"{profile['floor_us_per_step']:.1f} µs per step. Each part is timed by a wrapper (a tenth of a µs per call), "
+        "so the totals are slightly above section (b). env.step inside learn() costs more than the bare floor: "
+        "the learner's own work between steps evicts the env's code and data from the CPU caches.",
+    ]
+    return lines
+
+
 def report(results: dict[str, Any]) -> str:
     """:return: the markdown tables (also printed)"""
     learn, m = results["learn"], results["machine"]
@@ -567,6 +655,10 @@ def report(results: dict[str, Any]) -> str:
         f"(torch, SB3); its `ru_maxrss`, {grid['worker_ru_maxrss_mb']:.0f} MB, also counts the benchmark process "
         "it was spawned from, which Linux carries across exec.",
         "",
+        "## (f) where learn()'s time goes, µs per env step",
+        "",
+        *profile_table(results["profile"]),
+        "",
         "## Targets",
         "",
         "| target | limit | wall | verdict | CPU time | verdict |",
@@ -598,6 +690,8 @@ def main(argv: list[str] | None = None) -> None:
     print("(c) TD3, DDPG ...", flush=True)
     # Always at rl-zoo's budget: below learning_starts TD3 and DDPG would never train.
     results["sb3"] = {algo: bench_sb3(algo, 20000, 500 if args.quick else None) for algo in ("td3", "ddpg")}
+    print("(f) profile of learn() ...", flush=True)
+    results["profile"] = bench_profile(4000 if args.quick else 20000, repeats=2 if args.quick else 3)
     print("(d) train() vs feature count ...", flush=True)
     results["scaling"] = bench_scaling(budget_s=0.3 if args.quick else 1.0)
     print("(e) Toy grid slice ...", flush=True)

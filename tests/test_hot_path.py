@@ -183,3 +183,12 @@ def test_the_evaluator_matches_stepping_the_episodes_one_by_one() -> None:
     np.testing.assert_array_equal(batched.lengths, sequential.lengths)
     observations = np.array([[0.5], [-2.0]], dtype=np.float32)
     np.testing.assert_array_equal(act(observations), model.policy.act(observations))
+
+
+def test_features_of_the_last_observation_follow_an_env_reset() -> None:
+    """learn(reset_num_timesteps=True) resets the env: the first action must use the new observation's φ."""
+    model = NDPG("ToyMDP-v0", seed=0, eval_freq=0)
+    model.learn(20)
+    model.learn(20, reset_num_timesteps=True)
+    start_observations, start_phi = model._trial_buffer.start
+    np.testing.assert_array_equal(start_phi, model.policy.feature_map(start_observations))

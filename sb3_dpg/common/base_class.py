@@ -285,7 +285,8 @@ class LinearPolicyGradient(BaseAlgorithm):
             self.observation_space, self.action_space, None, **{**self._policy_kwargs(), **self.policy_kwargs}
         )
         self._trial_buffer = TrialBuffer(self.policy.feature_map)
-        self._last_phi: np.ndarray | None = None
+        self._last_phi: np.ndarray | None = None  # φ(_last_obs), for the object _last_phi_of
+        self._last_phi_of: Any = None
         self._pending_diagnostics: tuple[Any, Any, int] | None = None
         self._evaluator: GreedyEvaluator | None = None
         self._warned_no_eval = False
@@ -304,7 +305,7 @@ class LinearPolicyGradient(BaseAlgorithm):
         self._last_phi = None
 
     def _excluded_save_params(self) -> list[str]:
-        transient = ["eval_env", "_trial_buffer", "_last_phi", "_pending_diagnostics", "_evaluator"]
+        transient = ["eval_env", "_trial_buffer", "_last_phi", "_last_phi_of", "_pending_diagnostics", "_evaluator"]
         return [*super()._excluded_save_params(), *transient]
 
     def set_env(self, env: GymEnv, force_reset: bool = True) -> None:
@@ -409,8 +410,9 @@ class LinearPolicyGradient(BaseAlgorithm):
         assert self.env is not None and self._last_obs is not None and self._behaviour_noise is not None
         env, policy, buffer = self.env, self.policy, self._trial_buffer
         callback.on_rollout_start()
-        if self._last_phi is None:
-            self._last_phi = policy.feature_map(self._last_obs)
+        if self._last_phi is None or self._last_phi_of is not self._last_obs:
+            # Also after SB3's _setup_learn has reset the env (learn(reset_num_timesteps=True)).
+            self._last_phi, self._last_phi_of = policy.feature_map(self._last_obs), self._last_obs
         phi = self._last_phi
         buffer.reset(self._last_obs, phi)  # type: ignore[arg-type]
         weights_t = policy.weight_matrix.T
@@ -447,7 +449,8 @@ class LinearPolicyGradient(BaseAlgorithm):
                 buffer.end_episodes(dones, infos)
                 episodes += finished
                 self._episode_num += finished
-        self._last_obs, self._last_phi, self._last_episode_starts = new_obs, phi, dones  # type: ignore[assignment]
+        self._last_obs, self._last_episode_starts = new_obs, dones  # type: ignore[assignment]
+        self._last_phi, self._last_phi_of = phi, new_obs
         if not inert_callback:
             callback.update_locals(locals())
         callback.on_rollout_end()
