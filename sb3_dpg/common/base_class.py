@@ -29,9 +29,10 @@ from threadpoolctl import threadpool_limits
 from sb3_dpg.common.buffers import TrialBatch, TrialBuffer
 from sb3_dpg.common.evaluation import GreedyEvaluator
 from sb3_dpg.common.features import check_observation_space
+from sb3_dpg.common.lstd import CriticFit
 from sb3_dpg.common.noise import BlockNormalNoise
 from sb3_dpg.common.policies import LinearPolicy, check_action_space
-from sb3_dpg.common.step_rules import DirectionEstimate, StepRule, make_step_rule
+from sb3_dpg.common.step_rules import DirectionEstimate, StepRule, StepUpdate, make_step_rule
 
 SelfLinearPolicyGradient = TypeVar("SelfLinearPolicyGradient", bound="LinearPolicyGradient")
 
@@ -276,7 +277,8 @@ class LinearPolicyGradient(BaseAlgorithm):
 
     def _setup_model(self) -> None:
         self._check_spaces(self.observation_space, self.action_space)
-        legacy_generator = self.__dict__.pop("_rng", None)  # files of sb3-dpg 0.1.0 saved the generator itself
+        # Files saved before the noise was drawn in blocks hold the generator itself (tests/fixtures/ndpg_toy_v1.zip).
+        legacy_generator = self.__dict__.pop("_rng", None)
         if legacy_generator is not None and self._behaviour_noise is None:
             self._behaviour_noise = BlockNormalNoise(legacy_generator)
         if self._behaviour_noise is None:  # a loaded model keeps its generators' state
@@ -287,7 +289,7 @@ class LinearPolicyGradient(BaseAlgorithm):
         self._trial_buffer = TrialBuffer(self.policy.feature_map)
         self._last_phi: np.ndarray | None = None  # φ(_last_obs), for the object _last_phi_of
         self._last_phi_of: Any = None
-        self._pending_diagnostics: tuple[Any, Any, int] | None = None
+        self._pending_diagnostics: tuple[StepUpdate, CriticFit, int] | None = None
         self._evaluator: GreedyEvaluator | None = None
         self._warned_no_eval = False
 
@@ -575,7 +577,7 @@ class LinearPolicyGradient(BaseAlgorithm):
             return None
         assert self._eval_rng is not None
         if self._evaluator is None or self._evaluator.env is not eval_env:
-            self._evaluator = GreedyEvaluator(eval_env)
+            self._evaluator = GreedyEvaluator(eval_env, actions_in_box=True)  # the policy clips its actions
         result = self._evaluator(self.policy.greedy_actions(), self.n_eval_episodes, self.gamma, self._eval_rng)
         returns = result.discounted_returns
         entry = {

@@ -21,8 +21,9 @@ class BatchDynamics(Protocol):
     """
     An environment whose dynamics advance a whole batch of episodes in one numpy step.
 
-    Optional: ``batch_step_unchecked`` (``batch_step`` for float64 states and actions already in the
-    box) and ``can_terminate = False`` (episodes end only by the time limit) make evaluation cheaper.
+    Optional, for cheaper evaluations: ``batch_step_unchecked`` (``batch_step`` for float64 states
+    and actions already in the box, used by a :class:`GreedyEvaluator` told that the policy clips)
+    and ``can_terminate = False`` (episodes end only by the time limit).
     """
 
     horizon: int
@@ -78,11 +79,14 @@ class GreedyEvaluator:
     out once, for an evaluation every trial.
 
     :param env: the evaluation environment (not the training env)
+    :param actions_in_box: the policies evaluated return actions inside the action box, so an MDP
+        with ``batch_step_unchecked`` can skip re-checking and re-clipping them
     """
 
-    def __init__(self, env: gym.Env) -> None:
+    def __init__(self, env: gym.Env, actions_in_box: bool = False) -> None:
         self.env = env
         self.batched = batch_dynamics_of(env)
+        self.actions_in_box = actions_in_box
         self._discounts: dict[tuple[float, int], np.ndarray] = {}
 
     def discounts(self, gamma: float, horizon: int) -> np.ndarray:
@@ -112,7 +116,8 @@ class GreedyEvaluator:
         if self.batched is None:
             return _evaluate_sequential(act, self.env, n_episodes, gamma, rng)
         mdp, horizon = self.batched
-        return _evaluate_batch(act, mdp, horizon, n_episodes, self.discounts(gamma, horizon), rng)
+        batch_step = getattr(mdp, "batch_step_unchecked", mdp.batch_step) if self.actions_in_box else mdp.batch_step
+        return _evaluate_batch(act, mdp, batch_step, horizon, n_episodes, self.discounts(gamma, horizon), rng)
 
 
 def evaluate_greedy(
@@ -142,6 +147,7 @@ def evaluate_greedy(
 def _evaluate_batch(
     act: Callable[[np.ndarray], np.ndarray],
     mdp: BatchDynamics,
+    batch_step: Callable[[np.ndarray, np.ndarray, np.random.Generator], tuple[np.ndarray, np.ndarray, np.ndarray]],
     horizon: int,
     n_episodes: int,
     discounts: np.ndarray,
@@ -152,8 +158,7 @@ def _evaluate_batch(
     # alive mask every step cost a third of an evaluation. Row 0 stays zero, so the sequential sums
     # (np.add.accumulate) add the same terms in the same order, from 0.0, as running sums would.
     rewards_by_step = np.zeros((horizon + 1, n_episodes))
-    # ``act`` returns actions inside the box, which the thesis MDPs can step without re-checking them.
-    batch_step, observe = getattr(mdp, "batch_step_unchecked", mdp.batch_step), mdp.observe
+    observe = mdp.observe
     if not getattr(mdp, "can_terminate", True):
         for step in range(1, horizon + 1):
             states, rewards_by_step[step], _ = batch_step(states, act(observe(states)), rng)

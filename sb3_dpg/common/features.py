@@ -108,9 +108,8 @@ class RBFFeatures(FeatureMap):
         self.scaled_centres = np.ascontiguousarray(centres / self.widths)
         self.n_features = centres.shape[0]
         self.cutoff = float(cutoff)
-        # Centres lie in the box, so an observation in it is at most the box's diagonal away from each.
         self._one_dimensional = dim == 1
-        self._centre_row = self.scaled_centres.T  # a view: loading new centres in place updates it
+        # Centres lie in the box, so an observation in it is at most the box's diagonal away from each.
         self._truncates = self.cutoff > 0.0 and 0.5 * float(np.sum(((high - low) / self.widths) ** 2)) > -np.log(self.cutoff)
 
     @property
@@ -125,7 +124,7 @@ class RBFFeatures(FeatureMap):
             # is bitwise the einsum below, at a fraction of its per-call cost (this runs every env step).
             # One observation is divided as a Python float: the same IEEE division, without an array call.
             scaled = observations.item() / self.widths.item() if observations.size == 1 else observations / self.widths
-            squares = scaled - self._centre_row
+            squares = scaled - self.scaled_centres.T
             np.square(squares, out=squares)
         else:
             # The division promotes float32 observations to float64 (the widths' dtype): no separate cast.
