@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterator
 
 import numpy as np
@@ -38,7 +39,7 @@ class BlockNormalNoise:
         :return: an endless iterator of ``σ·z`` with ``z`` standard normal of that shape; a value
             counts as used once its row has been yielded
         """
-        size = int(np.prod(shape))
+        size = math.prod(shape)
         while True:
             available = (len(self._values) - self._position) // size
             if available == 0:
