@@ -192,3 +192,12 @@ def test_features_of_the_last_observation_follow_an_env_reset() -> None:
     model.learn(20, reset_num_timesteps=True)
     start_observations, start_phi = model._trial_buffer.start
     np.testing.assert_array_equal(start_phi, model.policy.feature_map(start_observations))
+
+
+def test_evaluation_statistics_are_numpys() -> None:
+    from sb3_dpg.common.base_class import _mean_and_std
+
+    rng = np.random.default_rng(0)
+    for count in (1, 2, 10, 37):
+        values = rng.normal(5.0, 3.0, size=count)
+        assert _mean_and_std(values) == (float(values.mean()), float(values.std()))

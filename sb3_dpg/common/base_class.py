@@ -44,6 +44,19 @@ def _norm(vector: np.ndarray) -> float:
     return math.sqrt(vector @ vector)
 
 
+def _mean_and_std(values: np.ndarray) -> tuple[float, float]:
+    """
+    :return: ``values.mean()`` and ``values.std()`` of a 1-D array, computed as numpy computes them
+        (the same reductions in the same order, so bitwise the same) without their Python-level
+        dispatch, which cost more than the rest of an evaluation's bookkeeping (every trial)
+    """
+    count = len(values)
+    mean = np.add.reduce(values) / count
+    deviations = values - mean
+    deviations *= deviations
+    return float(mean), math.sqrt(np.add.reduce(deviations) / count)
+
+
 class NonFiniteDataError(RuntimeError):
     """The environment returned a non-finite observation or reward."""
 
@@ -579,13 +592,13 @@ class LinearPolicyGradient(BaseAlgorithm):
         if self._evaluator is None or self._evaluator.env is not eval_env:
             self._evaluator = GreedyEvaluator(eval_env, actions_in_box=True)  # the policy clips its actions
         result = self._evaluator(self.policy.greedy_actions(), self.n_eval_episodes, self.gamma, self._eval_rng)
-        returns = result.discounted_returns
+        mean, std = _mean_and_std(result.discounted_returns)
         entry = {
             "trial": self.n_trials,
             "timesteps": self.num_timesteps,
-            "discounted_return": float(returns.mean()),
-            "discounted_return_std": float(returns.std()),
-            "mean_reward": float(result.returns.mean()),
+            "discounted_return": mean,
+            "discounted_return_std": std,
+            "mean_reward": _mean_and_std(result.returns)[0],
         }
         self.eval_history.append(entry)
         self.logger.record("eval/discounted_return", entry["discounted_return"])
