@@ -1,7 +1,7 @@
 """
 Speed and memory benchmarks of sb3-dpg, measured side by side in one run on one machine.
 
-    python benchmarks/bench.py            # full run (about 10 minutes on 2 idle cores)
+    python benchmarks/bench.py            # full run (about 7 minutes on 2 idle cores)
     python benchmarks/bench.py --quick    # smaller step counts and grid slice (about 2 minutes)
 
 Sections (issue 5):
@@ -686,7 +686,8 @@ def main(argv: list[str] | None = None) -> None:
     }
     print("(a, b) floor and learn() ...", flush=True)
     # 20000 steps = 1000 Toy trials = rl-zoo's TD3/DDPG budget for Pendulum-v1.
-    results["learn"] = bench_learn(4000 if args.quick else 20000, repeats=3 if args.quick else 5)
+    # Nine repeats: on a shared VM single runs vary by a tenth, and the best of five still moved by 0.1x.
+    results["learn"] = bench_learn(4000 if args.quick else 20000, repeats=3 if args.quick else 9)
     print("(c) TD3, DDPG ...", flush=True)
     # Always at rl-zoo's budget: below learning_starts TD3 and DDPG would never train.
     results["sb3"] = {algo: bench_sb3(algo, 20000, 500 if args.quick else None) for algo in ("td3", "ddpg")}

@@ -26,4 +26,6 @@ class LinearDeterministicPolicy(LinearPolicy):
         self, phi: np.ndarray, compatible: np.ndarray, w: np.ndarray, sample_weights: np.ndarray | None
     ) -> np.ndarray:
         # I_m ⊗ S acting on vec(W): each action's block is multiplied by S = ΦᵀΦ / T.
+        if self.action_dim == 1:
+            return w @ (phi.T @ phi) / len(phi)  # the same products as the one-row matrix below
         return (w.reshape(self.action_dim, self.n_features) @ (phi.T @ phi) / len(phi)).ravel()
