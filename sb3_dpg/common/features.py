@@ -125,14 +125,13 @@ class RBFFeatures(FeatureMap):
             # One observation is divided as a Python float: the same IEEE division, without an array call.
             scaled = observations.item() / self.widths.item() if observations.size == 1 else observations / self.widths
             squares = scaled - self.scaled_centres.T
-            np.square(squares, out=squares)
+            np.square(squares, squares)  # in place; a positional out skips the keyword parsing (every env step)
         else:
             # The division promotes float32 observations to float64 (the widths' dtype): no separate cast.
             scaled = observations / self.widths
             diff = scaled[:, None, :] - self.scaled_centres
             squares = np.einsum("ijk,ijk->ij", diff, diff)
-        squares *= -0.5
-        features = np.exp(squares, out=squares)
+        features = np.exp(np.multiply(squares, -0.5, squares), squares)
         if self._truncates:
             features[features < self.cutoff] = 0.0
         return features
