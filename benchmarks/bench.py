@@ -381,17 +381,29 @@ def scaling_rows(counts: tuple[int, ...], episodes: int, budget_s: float, cutoff
     return rows
 
 
-def bench_scaling(budget_s: float) -> dict[str, Any]:
-    """Section (d): each variant in a fresh process, so that its BLAS thread count takes effect."""
+def bench_scaling(budget_s: float, rounds: int) -> dict[str, Any]:
+    """
+    Section (d): each variant in a fresh process, so that its BLAS thread count takes effect. The
+    variants run round-robin ``rounds`` times and each row keeps its round with the lowest median,
+    as (b) keeps the best repeat: a slow phase of a shared machine lasts longer than one variant.
+    """
     variants = {
         "T=20": (1, None, SINGLE_THREAD),
         "T=200": (10, None, SINGLE_THREAD),
         "T=20, default BLAS threads": (1, None, {}),
         "T=20, no RBF cutoff": (1, 0.0, SINGLE_THREAD),
     }
+    runs: dict[str, list[list[dict[str, Any]]]] = {key: [] for key in variants}
+    for _ in range(rounds):
+        for key, (episodes, cutoff, variables) in variants.items():
+            runs[key].append(in_child(scaling_rows, FEATURE_COUNTS, episodes, budget_s, cutoff, variables=variables))
     out: dict[str, Any] = {}
-    for key, (episodes, cutoff, variables) in variants.items():
-        rows = in_child(scaling_rows, FEATURE_COUNTS, episodes, budget_s, cutoff, variables=variables)
+    for key, (_, _, variables) in variants.items():
+        rows = []
+        for candidates in zip(*runs[key], strict=True):  # one feature count's row from every round
+            best = dict(min(candidates, key=lambda row: row["ms_median"]))
+            best["ms_median_rounds"] = [candidate["ms_median"] for candidate in candidates]
+            rows.append(best)
         log_n = np.log([row["n_features"] for row in rows])
         log_t = np.log([row["ms_median"] for row in rows])
         large = log_n >= np.log(100)
@@ -639,9 +651,9 @@ def report(results: dict[str, Any]) -> str:
     grid = results["grid"]
     lines += [
         "",
-        "T = rows in the trial buffer (20 = one Toy episode, the default trial); median of repeated calls; one "
-        "OpenBLAS thread unless marked. 'No RBF cutoff' keeps kernel values below 1e-80, whose products are "
-        "subnormal floats.",
+        "T = rows in the trial buffer (20 = one Toy episode, the default trial); median of repeated calls, the "
+        f"lowest of {len(scaling['T=20']['rows'][0]['ms_median_rounds'])} rounds; one OpenBLAS thread unless "
+        "marked. 'No RBF cutoff' keeps kernel values below 1e-80, whose products are subnormal floats.",
         "",
         "## (e) the thesis's Toy grid: 100 (a, b) pairs × 25 seeds × 200 trials, DPG, evaluation every trial",
         "",
@@ -694,7 +706,7 @@ def main(argv: list[str] | None = None) -> None:
     print("(f) profile of learn() ...", flush=True)
     results["profile"] = bench_profile(4000 if args.quick else 20000, repeats=2 if args.quick else 3)
     print("(d) train() vs feature count ...", flush=True)
-    results["scaling"] = bench_scaling(budget_s=0.3 if args.quick else 1.0)
+    results["scaling"] = bench_scaling(budget_s=0.3 if args.quick else 1.0, rounds=1 if args.quick else 3)
     print("(e) Toy grid slice ...", flush=True)
     results["grid"] = bench_grid(2 if args.quick else 4, 10 if args.quick else GRID_SEEDS, workers=2)
     results["total_seconds"] = time.perf_counter() - begin
