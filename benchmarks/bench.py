@@ -651,8 +651,8 @@ def report(results: dict[str, Any]) -> str:
     grid = results["grid"]
     lines += [
         "",
-        "T = rows in the trial buffer (20 = one Toy episode, the default trial); median of repeated calls, the "
-        f"lowest of {len(scaling['T=20']['rows'][0]['ms_median_rounds'])} rounds; one OpenBLAS thread unless "
+        "T = rows in the trial buffer (20 = one Toy episode, the default trial); median of repeated calls (the "
+        f"lowest of the rounds: {len(scaling['T=20']['rows'][0]['ms_median_rounds'])}); one OpenBLAS thread unless "
         "marked. 'No RBF cutoff' keeps kernel values below 1e-80, whose products are subnormal floats.",
         "",
         "## (e) the thesis's Toy grid: 100 (a, b) pairs × 25 seeds × 200 trials, DPG, evaluation every trial",
