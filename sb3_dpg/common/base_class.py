@@ -300,7 +300,7 @@ class LinearPolicyGradient(BaseAlgorithm):
             self.observation_space, self.action_space, None, **{**self._policy_kwargs(), **self.policy_kwargs}
         )
         self._trial_buffer = TrialBuffer(self.policy.feature_map)
-        self._last_phi: np.ndarray | None = None  # φ(_last_obs), for the object _last_phi_of
+        self._last_phi: np.ndarray | None = None  # φ(_last_phi_of), reused while that is still _last_obs
         self._last_phi_of: Any = None
         self._pending_diagnostics: tuple[StepUpdate, CriticFit, int] | None = None
         self._evaluator: GreedyEvaluator | None = None
@@ -317,16 +317,10 @@ class LinearPolicyGradient(BaseAlgorithm):
         behaviour, evaluation = np.random.SeedSequence(seed).spawn(2)
         self._behaviour_noise = BlockNormalNoise(behaviour)
         self._eval_rng = np.random.default_rng(evaluation)
-        self._last_phi = None
 
     def _excluded_save_params(self) -> list[str]:
         transient = ["eval_env", "_trial_buffer", "_last_phi", "_last_phi_of", "_pending_diagnostics", "_evaluator"]
         return [*super()._excluded_save_params(), *transient]
-
-    def set_env(self, env: GymEnv, force_reset: bool = True) -> None:
-        """See SB3's ``set_env``; the cached features of the last observation are dropped too."""
-        super().set_env(env, force_reset)
-        self._last_phi = None
 
     @classmethod
     def load(  # type: ignore[override]
@@ -425,8 +419,8 @@ class LinearPolicyGradient(BaseAlgorithm):
         assert self.env is not None and self._last_obs is not None and self._behaviour_noise is not None
         env, policy, buffer = self.env, self.policy, self._trial_buffer
         callback.on_rollout_start()
-        if self._last_phi is None or self._last_phi_of is not self._last_obs:
-            # Also after SB3's _setup_learn has reset the env (learn(reset_num_timesteps=True)).
+        if self._last_phi_of is not self._last_obs:
+            # A new observation object: the first trial, or SB3 has reset the env (set_env, learn(reset_num_timesteps=True)).
             self._last_phi, self._last_phi_of = policy.feature_map(self._last_obs), self._last_obs
         phi = self._last_phi
         buffer.reset(self._last_obs, phi)  # type: ignore[arg-type]
@@ -452,7 +446,7 @@ class LinearPolicyGradient(BaseAlgorithm):
                 callback.update_locals(locals())
                 if not callback.on_step():
                     # The env has moved on: the next trial starts from where it is.
-                    self._last_obs, self._last_phi, self._last_episode_starts = new_obs, None, dones
+                    self._last_obs, self._last_episode_starts = new_obs, dones
                     return False
             phi = feature_map(new_obs)
             record((new_obs, phi, mean, actions, rewards))

@@ -18,14 +18,10 @@ class LinearDeterministicPolicy(LinearPolicy):
     """
 
     def compatible_features(self, phi: np.ndarray, actions: np.ndarray, mean: np.ndarray) -> np.ndarray:
-        if self.action_dim == 1:
-            return (actions - mean) * phi  # the same products, without the outer-product reshaping
         return ((actions - mean)[:, :, None] * phi[:, None, :]).reshape(len(phi), self.n_params)
 
     def gradient(
         self, phi: np.ndarray, compatible: np.ndarray, w: np.ndarray, sample_weights: np.ndarray | None
     ) -> np.ndarray:
         # I_m ⊗ S acting on vec(W): each action's block is multiplied by S = ΦᵀΦ / T.
-        if self.action_dim == 1:
-            return w @ (phi.T @ phi) / len(phi)  # the same products as the one-row matrix below
         return (w.reshape(self.action_dim, self.n_features) @ (phi.T @ phi) / len(phi)).ravel()

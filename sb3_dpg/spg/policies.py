@@ -48,8 +48,6 @@ class LinearGaussianPolicy(LinearPolicy):
 
     def compatible_features(self, phi: np.ndarray, actions: np.ndarray, mean: np.ndarray) -> np.ndarray:
         score = (actions - mean) / self.std**2
-        if self.action_dim == 1:
-            return score * phi  # the same products, without the outer-product reshaping
         return (score[:, :, None] * phi[:, None, :]).reshape(len(phi), self.n_params)
 
     def gradient(
