@@ -8,7 +8,9 @@ check them with another (same machine: other BLAS builds may round differently):
     python scripts/fingerprints.py --write scripts/fingerprints.json   # e.g. on the commit before
     python scripts/fingerprints.py --check scripts/fingerprints.json   # after: prints any difference
 
-``scripts/fingerprints.json`` was written by commit 31e0482 (before the hot-path work of issue 5).
+``scripts/fingerprints.json`` was written by commit 31e0482 (before the hot-path work of issue 5). The
+cases run each class on its ``thesis_settings`` (the settings of the thesis's reproduction, which the
+figure recipes pin), so they still match after the class defaults became the shared ones.
 """
 
 from __future__ import annotations
@@ -29,30 +31,38 @@ import sb3_dpg  # noqa: F401  (registers the thesis MDPs)
 from sb3_dpg.dpg import ANDPG, DPG, NDPG
 from sb3_dpg.spg import ANSPG, ASPG, NSPG, SPG
 
+
+def thesis(algorithm: type, *args: Any, **kwargs: Any) -> Any:
+    """:return: the model on its class's thesis settings (step rule, exploration, critic), as the figure recipes pin them"""
+    return algorithm(*args, **{**algorithm.thesis_settings, **kwargs})
+
+
 #: name -> (model factory, env steps)
 CASES: dict[str, tuple[Callable[[], Any], int]] = {
-    "NDPG toy": (lambda: NDPG("ToyMDP-v0", seed=0), 4000),
-    "DPG toy": (lambda: DPG("ToyMDP-v0", seed=1), 4000),
-    "SPG toy": (lambda: SPG("ToyMDP-v0", seed=2), 3000),
-    "NSPG toy": (lambda: NSPG("ToyMDP-v0", seed=3), 3000),
-    "ANDPG toy": (lambda: ANDPG("ToyMDP-v0", seed=4), 3000),
-    "ASPG toy": (lambda: ASPG("ToyMDP-v0", seed=5), 3000),
-    "ANSPG toy": (lambda: ANSPG("ToyMDP-v0", seed=5), 3000),
-    "DPG nesterov": (lambda: DPG("ToyMDP-v0", step_rule="nesterov", seed=6), 3000),
-    "NDPG momentum": (lambda: NDPG("ToyMDP-v0", step_rule="momentum", seed=7), 3000),
-    "DPG grid world": (lambda: DPG("GridWorldMDP-v0", seed=0), 2000),
-    "NDPG cart pole": (lambda: NDPG("CartPoleMDP-v0", seed=0), 2000),
-    "NDPG 2 envs": (lambda: NDPG(make_vec_env("ToyMDP-v0", n_envs=2, seed=3), n_episodes=2, seed=0), 2000),
-    "NDPG n_steps": (lambda: NDPG("ToyMDP-v0", n_steps=15, seed=0), 2000),
-    "NDPG 3 envs n_steps": (lambda: NDPG(make_vec_env("ToyMDP-v0", n_envs=3, seed=3), n_steps=7, seed=0), 2000),
+    "NDPG toy": (lambda: thesis(NDPG, "ToyMDP-v0", seed=0), 4000),
+    "DPG toy": (lambda: thesis(DPG, "ToyMDP-v0", seed=1), 4000),
+    "SPG toy": (lambda: thesis(SPG, "ToyMDP-v0", seed=2), 3000),
+    "NSPG toy": (lambda: thesis(NSPG, "ToyMDP-v0", seed=3), 3000),
+    "ANDPG toy": (lambda: thesis(ANDPG, "ToyMDP-v0", seed=4), 3000),
+    "ASPG toy": (lambda: thesis(ASPG, "ToyMDP-v0", seed=5), 3000),
+    "ANSPG toy": (lambda: thesis(ANSPG, "ToyMDP-v0", seed=5), 3000),
+    "DPG nesterov": (lambda: thesis(DPG, "ToyMDP-v0", step_rule="nesterov", seed=6), 3000),
+    "NDPG momentum": (lambda: thesis(NDPG, "ToyMDP-v0", step_rule="momentum", seed=7), 3000),
+    "DPG grid world": (lambda: thesis(DPG, "GridWorldMDP-v0", seed=0), 2000),
+    "NDPG cart pole": (lambda: thesis(NDPG, "CartPoleMDP-v0", seed=0), 2000),
+    "NDPG 2 envs": (lambda: thesis(NDPG, make_vec_env("ToyMDP-v0", n_envs=2, seed=3), n_episodes=2, seed=0), 2000),
+    "NDPG n_steps": (lambda: thesis(NDPG, "ToyMDP-v0", n_steps=15, seed=0), 2000),
+    "NDPG 3 envs n_steps": (lambda: thesis(NDPG, make_vec_env("ToyMDP-v0", n_envs=3, seed=3), n_steps=7, seed=0), 2000),
     "SPG value features": (
-        lambda: SPG("ToyMDP-v0", seed=0, policy_kwargs=dict(value_features="rbf", value_features_kwargs=dict(n_centres=7))),
+        lambda: thesis(
+            SPG, "ToyMDP-v0", seed=0, policy_kwargs=dict(value_features="rbf", value_features_kwargs=dict(n_centres=7))
+        ),
         2000,
     ),
-    "DPG linear features": (lambda: DPG("ToyMDP-v0", seed=0, policy_kwargs=dict(features="linear")), 2000),
-    "DPG pendulum": (lambda: DPG("Pendulum-v1", seed=0, eval_freq=5), 2000),
-    "NDPG recursive critic": (lambda: NDPG("ToyMDP-v0", seed=0, critic_recursive=True), 2000),
-    "SPG off-policy": (lambda: SPG("ToyMDP-v0", seed=0, behaviour_std=0.3), 2000),
+    "DPG linear features": (lambda: thesis(DPG, "ToyMDP-v0", seed=0, policy_kwargs=dict(features="linear")), 2000),
+    "DPG pendulum": (lambda: thesis(DPG, "Pendulum-v1", seed=0, eval_freq=5), 2000),
+    "NDPG recursive critic": (lambda: thesis(NDPG, "ToyMDP-v0", seed=0, critic_recursive=True), 2000),
+    "SPG off-policy": (lambda: thesis(SPG, "ToyMDP-v0", seed=0, behaviour_std=0.3), 2000),
 }
 
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import collections
 import copy
 import dataclasses
 import io
@@ -28,15 +29,37 @@ from threadpoolctl import threadpool_limits
 
 from sb3_dpg.common.buffers import TrialBatch, TrialBuffer
 from sb3_dpg.common.evaluation import GreedyEvaluator
+from sb3_dpg.common.exploration import Exploration, make_exploration
 from sb3_dpg.common.features import check_observation_space
 from sb3_dpg.common.lstd import CriticFit
 from sb3_dpg.common.noise import BlockNormalNoise
 from sb3_dpg.common.policies import LinearPolicy, check_action_space
-from sb3_dpg.common.step_rules import DirectionEstimate, StepRule, StepUpdate, make_step_rule
+from sb3_dpg.common.step_rules import (
+    ActionGeometry,
+    DirectionEstimate,
+    StepRule,
+    StepUpdate,
+    make_step_rule,
+)
 
 SelfLinearPolicyGradient = TypeVar("SelfLinearPolicyGradient", bound="LinearPolicyGradient")
 
 DIRECTIONS = ("vanilla", "natural")
+
+#: The learning-rule defaults of DPG, NDPG (and, for the step and the critic, SPG, NSPG), the same for
+#: every task: a step measured in action space, exploration annealed over the run, and a critic refitted
+#: for the current θ on the last 10 trials with centred rewards. Only the feature maps differ per task.
+SHARED_DEFAULTS: dict[str, Any] = {
+    "step_rule": "trust_region",
+    "behaviour_std": "anneal",
+    "critic_window": 10,
+    "critic_forgetting": 0.0,
+    "critic_reward_centering": True,
+}
+
+#: The critic of the thesis's reproduction (Islam 2015, ch. 4): this trial's batch, earlier trials'
+#: statistics carried with forgetting 0.9, raw rewards.
+THESIS_CRITIC: dict[str, Any] = {"critic_window": 1, "critic_forgetting": 0.9, "critic_reward_centering": False}
 
 
 def _norm(vector: np.ndarray) -> float:
@@ -116,11 +139,20 @@ class LinearPolicyGradient(BaseAlgorithm):
     :param n_episodes: episodes per trial (counted over all envs); default 1
     :param n_steps: steps per env per trial, instead of ``n_episodes``
     :param gamma: discount factor
-    :param behaviour_std: ``σ_β``, the standard deviation of the Gaussian behaviour noise, in the
+    :param behaviour_std: the behaviour noise (:mod:`~sb3_dpg.common.exploration`): a float ``σ_β``,
+        the standard deviation of white Gaussian noise, or the name of an exploration rule
+        (``"constant"``, ``"anneal"``, ...) or an :class:`~sb3_dpg.common.exploration.Exploration`; in the
         policy's normalised action units (half-widths of the action box)
     :param critic_ridge: ridge term ``λ`` of LSTD-Q
     :param critic_forgetting: forgetting factor ``κ`` for critic statistics kept across trials
     :param critic_recursive: Sherman-Morrison critic updates instead of one solve per trial
+    :param critic_window: fit the critic on the transitions of the last this many trials, with the
+        compatible features recomputed for the current θ (LSTD-Q is off-policy: the samples of older
+        behaviour policies evaluate the current target policy, as in LSPI; Lagoudakis & Parr 2003).
+        1 (default) fits the trial's own batch, with ``critic_forgetting`` carrying the statistics of
+        earlier trials as they were; a window > 1 needs ``critic_forgetting=0``
+    :param critic_reward_centering: fit the critic to rewards minus their running mean
+        (:class:`~sb3_dpg.common.lstd.LSTDQCritic`)
     :param eval_env: environment for the greedy evaluation; default a fresh copy of ``env``
     :param eval_freq: evaluate every this many trials (0 disables)
     :param n_eval_episodes: episodes per evaluation
@@ -138,6 +170,8 @@ class LinearPolicyGradient(BaseAlgorithm):
     policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {}
     #: ``a`` and ``b`` of the ``"decay"`` rule when not given (tuned per class on the Toy MDP).
     default_decay: ClassVar[dict[str, float]] = {"a": 1.0, "b": 10.0}
+    #: Constructor arguments of the thesis's reproduction, which its figure recipes pin.
+    thesis_settings: ClassVar[dict[str, Any]] = {}
     policy: LinearPolicy
 
     def __init__(
@@ -150,10 +184,13 @@ class LinearPolicyGradient(BaseAlgorithm):
         n_episodes: int | None = None,
         n_steps: int | None = None,
         gamma: float = 0.99,
-        behaviour_std: float | None = 0.3,
+        behaviour_std: float | str | Exploration | None = 0.3,
+        behaviour_std_kwargs: dict[str, Any] | None = None,
         critic_ridge: float = 0.03,
         critic_forgetting: float = 0.9,
         critic_recursive: bool = False,
+        critic_window: int = 1,
+        critic_reward_centering: bool = False,
         eval_env: GymEnv | str | None = None,
         eval_freq: int = 1,
         n_eval_episodes: int = 10,
@@ -210,9 +247,20 @@ class LinearPolicyGradient(BaseAlgorithm):
         self.n_steps = n_steps
         self.gamma = float(gamma)
         self.behaviour_std = behaviour_std
+        self.behaviour_std_kwargs = behaviour_std_kwargs
+        self.exploration = None if behaviour_std is None else make_exploration(behaviour_std, **(behaviour_std_kwargs or {}))
         self.critic_ridge = critic_ridge
         self.critic_forgetting = critic_forgetting
         self.critic_recursive = critic_recursive
+        if not (isinstance(critic_window, (int, np.integer)) and critic_window >= 1):
+            raise ValueError(f"critic_window must be an integer >= 1 (trials of data the critic fits), got {critic_window!r}")
+        if critic_window > 1 and critic_forgetting > 0:
+            raise ValueError(
+                f"critic_window={critic_window} refits the last trials' data for the current θ: pass critic_forgetting=0 "
+                "(forgetting carries statistics formed with the old θ, and would count that data twice)"
+            )
+        self.critic_window = int(critic_window)
+        self.critic_reward_centering = bool(critic_reward_centering)
         self.eval_env = gym.make(eval_env) if isinstance(eval_env, str) else eval_env
         self.eval_freq = eval_freq
         self.n_eval_episodes = n_eval_episodes
@@ -239,7 +287,7 @@ class LinearPolicyGradient(BaseAlgorithm):
         n_episodes: int | None,
         n_steps: int | None,
         gamma: float,
-        behaviour_std: float | None,
+        behaviour_std: float | str | Exploration | None,
         eval_freq: int,
         n_eval_episodes: int,
         on_nonfinite: str,
@@ -257,7 +305,8 @@ class LinearPolicyGradient(BaseAlgorithm):
             raise ValueError(f"n_steps must be an integer >= 1, got {n_steps!r}")
         if not (isinstance(gamma, (int, float, np.floating)) and 0.0 <= gamma <= 1.0):
             raise ValueError(f"gamma must be in [0, 1], got {gamma!r}")
-        if behaviour_std is not None and not (np.isfinite(behaviour_std) and behaviour_std >= 0):
+        numeric = isinstance(behaviour_std, (int, float, np.floating, np.integer)) and not isinstance(behaviour_std, bool)
+        if numeric and not (np.isfinite(behaviour_std) and behaviour_std >= 0):
             raise ValueError(f"behaviour_std (σ of the behaviour noise) must be >= 0, got {behaviour_std!r}")
         if not (isinstance(eval_freq, (int, np.integer)) and eval_freq >= 0):
             raise ValueError(f"eval_freq must be an integer >= 0 (0 disables evaluation), got {eval_freq!r}")
@@ -285,6 +334,8 @@ class LinearPolicyGradient(BaseAlgorithm):
             critic_ridge=self.critic_ridge,
             critic_forgetting=self.critic_forgetting,
             critic_recursive=self.critic_recursive,
+            critic_curvature=self.step_rule.uses_curvature,
+            critic_reward_centering=self.critic_reward_centering,
             seed=self.seed,
         )
 
@@ -303,6 +354,7 @@ class LinearPolicyGradient(BaseAlgorithm):
         self._last_phi: np.ndarray | None = None  # φ(_last_phi_of), reused while that is still _last_obs
         self._last_phi_of: Any = None
         self._pending_diagnostics: tuple[StepUpdate, CriticFit, int] | None = None
+        self._critic_batches: collections.deque[tuple[TrialBatch, float]] = collections.deque(maxlen=self.critic_window)
         self._evaluator: GreedyEvaluator | None = None
         self._warned_no_eval = False
 
@@ -319,7 +371,8 @@ class LinearPolicyGradient(BaseAlgorithm):
         self._eval_rng = np.random.default_rng(evaluation)
 
     def _excluded_save_params(self) -> list[str]:
-        transient = ["eval_env", "_trial_buffer", "_last_phi", "_last_phi_of", "_pending_diagnostics", "_evaluator"]
+        transient = ["eval_env", "_trial_buffer", "_critic_batches", "_last_phi", "_last_phi_of"]
+        transient += ["_pending_diagnostics", "_evaluator"]
         return [*super()._excluded_save_params(), *transient]
 
     @classmethod
@@ -342,8 +395,12 @@ class LinearPolicyGradient(BaseAlgorithm):
 
     @property
     def behaviour_scale(self) -> float:
-        """:return: the standard deviation of the behaviour policy actually used"""
-        return float(self.behaviour_std)
+        """
+        :return: the standard deviation of the behaviour policy in the coming trial, given the noise's
+            past (``√(1 - ρ²) σ_t`` for correlated noise)
+        """
+        assert self.exploration is not None
+        return self.exploration.conditional_std
 
     @property
     def steps_per_trial(self) -> int | None:
@@ -378,7 +435,10 @@ class LinearPolicyGradient(BaseAlgorithm):
         total_timesteps, callback = self._setup_learn(
             total_timesteps, callback, reset_num_timesteps, tb_log_name, progress_bar
         )
-        self.step_rule.plan(self.n_trials + self._planned_trials(total_timesteps - self.num_timesteps))
+        planned_trials = self.n_trials + self._planned_trials(total_timesteps - self.num_timesteps)
+        self.step_rule.plan(planned_trials)
+        if self.exploration is not None:
+            self.exploration.plan(planned_trials)
         callback.on_training_start(locals(), globals())
         trials_at_start = self.n_trials
         # The critic's systems are small: a second BLAS thread only adds hand-off cost, which under
@@ -398,11 +458,9 @@ class LinearPolicyGradient(BaseAlgorithm):
         return self
 
     def _planned_trials(self, timesteps: int) -> int:
-        if self.steps_per_trial is not None:
-            return max(-(-timesteps // self.steps_per_trial), 1)
-        horizon = self._episode_horizon()
-        per_trial = self.n_episodes * horizon if horizon else timesteps
-        return max(-(-timesteps // max(per_trial, 1)), 1)
+        from sb3_dpg.common.planning import plan_trials  # the lead may hoist this to the module imports
+
+        return plan_trials(timesteps, self.n_envs, self.n_episodes, self.n_steps, self._episode_horizon())
 
     def _episode_horizon(self) -> int | None:
         assert self.env is not None
@@ -427,7 +485,11 @@ class LinearPolicyGradient(BaseAlgorithm):
         weights_t = policy.weight_matrix.T
         n_envs = env.num_envs
         sigma = self.behaviour_scale
-        noise = self._behaviour_noise.rows((n_envs, policy.action_dim), sigma) if sigma > 0 else None
+        correlated = self.exploration is not None and self.exploration.correlation > 0 and sigma > 0
+        if correlated:
+            assert self.exploration is not None
+            stream = self.exploration.noise(self._behaviour_noise, (n_envs, policy.action_dim))
+        noise = self._behaviour_noise.rows((n_envs, policy.action_dim), sigma) if sigma > 0 and not correlated else None
         # Without callbacks, SB3 calls an empty ConvertCallback: skipping it (and the locals() it is
         # handed) saves a tenth of the loop. Bound methods are looked up once: this runs every env step.
         inert_callback = isinstance(callback, ConvertCallback) and callback.callback is None
@@ -438,7 +500,12 @@ class LinearPolicyGradient(BaseAlgorithm):
         new_obs, dones = self._last_obs, self._last_episode_starts
         while steps < max_steps and episodes < max_episodes:
             mean = phi.dot(weights_t)  # bitwise phi @ weights_t (both BLAS), at half the dispatch cost
-            actions = mean if noise is None else mean + next(noise)
+            if correlated:
+                # β's mean given the noise so far is μ + ρx_{t-1}: what the stochastic gradient's weights need.
+                noise_now, offset = stream.step()
+                actions, behaviour_mean = mean + noise_now, mean + offset
+            else:
+                actions, behaviour_mean = (mean if noise is None else mean + next(noise)), mean
             new_obs, rewards, dones, infos = step(to_env_actions(actions))
             self.num_timesteps += n_envs
             steps += 1
@@ -449,13 +516,15 @@ class LinearPolicyGradient(BaseAlgorithm):
                     self._last_obs, self._last_episode_starts = new_obs, dones
                     return False
             phi = feature_map(new_obs)
-            record((new_obs, phi, mean, actions, rewards))
+            record((new_obs, phi, behaviour_mean, actions, rewards))
             # One env: indexing is a tenth of count_nonzero, the count and the test in one call.
             finished = int(dones[0]) if n_envs == 1 else np.count_nonzero(dones)
             if finished:
                 # Monitor reports episodes (and is_success) only in the infos of finished ones.
                 self._update_info_buffer(infos, dones)
                 buffer.end_episodes(dones, infos)
+                if correlated:
+                    stream.end_episodes(dones)
                 episodes += finished
                 self._episode_num += finished
         self._last_obs, self._last_episode_starts = new_obs, dones  # type: ignore[assignment]
@@ -505,7 +574,7 @@ class LinearPolicyGradient(BaseAlgorithm):
         policy.critic.start_batch()
         fits = []
         natural = self.direction == "natural"
-        behaviour_std = self.behaviour_scale
+        batch, behaviour_std = self._critic_data(batch, self.behaviour_scale)
 
         def estimate_at(theta: np.ndarray) -> DirectionEstimate:
             fit, gradient = policy.fit_critic_deferred(
@@ -519,17 +588,39 @@ class LinearPolicyGradient(BaseAlgorithm):
                 theta=theta,
             )
             fits.append(fit)
+            geometry = ActionGeometry(batch.phi, policy.mean_actions(batch.phi, theta))
+            weights = fit.compatible_weights
             if natural:
-                return DirectionEstimate(gradient, fit.compatible_weights)
+                return DirectionEstimate(gradient, weights, geometry, weights, fit.curvature)
             vanilla = gradient()
-            return DirectionEstimate(vanilla, vanilla)
+            return DirectionEstimate(vanilla, vanilla, geometry, weights, fit.curvature)
 
         theta = policy.theta  # updated in place through a local: setting a torch Module attribute costs more than the sum
         update = self.step_rule.step(theta.copy(), estimate_at)
         theta += update.delta
+        if self.exploration is not None:
+            self.exploration.end_trial()
         self.n_trials += 1
         self._n_updates += 1
         self._pending_diagnostics = (update, fits[-1], len(batch))
+
+    def _critic_data(self, batch: TrialBatch, behaviour_std: float) -> tuple[TrialBatch, float | np.ndarray]:
+        """
+        :return: the transitions the critic fits -- this trial's, or those of the last ``critic_window``
+            trials -- and the behaviour policy's standard deviation for each (a float if one for all)
+        """
+        if self.critic_window == 1:
+            return batch, behaviour_std
+        self._critic_batches.append((batch, behaviour_std))
+        batches = [kept for kept, _ in self._critic_batches]
+        stds = np.concatenate([np.full(len(kept), std) for kept, std in self._critic_batches])
+        window = TrialBatch(
+            **{
+                field.name: np.concatenate([getattr(kept, field.name) for kept in batches])
+                for field in dataclasses.fields(TrialBatch)
+            }
+        )
+        return window, (behaviour_std if np.all(stds == behaviour_std) else stds)
 
     def _record_train_diagnostics(self) -> None:
         """Write the last update's ``train/`` values to the logger (once per update)."""
@@ -550,6 +641,9 @@ class LinearPolicyGradient(BaseAlgorithm):
         record("train/batch_size", batch_size)
         for key, value in self.step_rule.diagnostics().items():
             record(f"train/{key}", value)
+        if self.exploration is not None:
+            for key, value in self.exploration.diagnostics().items():
+                record(f"train/{key}", value)
 
     # ------------------------------------------------------------------ evaluation and logging
 

@@ -18,12 +18,15 @@ class CriticFit:
     :param value_weights: ``v``, the weights of the baseline features ``ψ(s)``
     :param condition_number: 1-norm condition number estimate of the regularised system
     :param fallback: whether the solve fell back to least squares
+    :param curvature: the weight of the curvature feature ``½‖a - μ(s)‖²`` when the policy's critic has
+        one: the mean second derivative of ``Q`` along each action (negative where ``Q`` is concave)
     """
 
     compatible_weights: np.ndarray
     value_weights: np.ndarray
     condition_number: float
     fallback: bool
+    curvature: float | None = None
 
 
 class LSTDQCritic:
@@ -46,6 +49,11 @@ class LSTDQCritic:
         then ``λ`` only enters the initial inverse ``I / λ``
     :param rcond_threshold: systems whose reciprocal condition number falls below this are solved
         by least squares instead (and reported)
+    :param reward_centering: fit the critic to ``r - r̄``, with ``r̄`` the mean reward of the statistics
+        kept (weighted as they are). The centred values differ by the constant ``r̄/(1-γ)``, which the
+        compatible weights do not see, but the ridge no longer has to hold a constant of that size:
+        with γ near 1 its column of ``A`` is only ``T(1-γ)``, so shrinking it leaked into the other
+        baseline weights and biased ``w`` (Naik, Wan, Tomar & Sutton 2024, "Reward Centering")
     """
 
     def __init__(
@@ -57,11 +65,14 @@ class LSTDQCritic:
         forgetting: float = 0.0,
         recursive: bool = False,
         rcond_threshold: float = 1e-12,
+        reward_centering: bool = False,
     ) -> None:
         if not 0.0 <= gamma <= 1.0:
             raise ValueError(f"gamma must be in [0, 1], got {gamma}")
         if not ridge >= 0.0:
             raise ValueError(f"ridge must be >= 0, got {ridge}")
+        if recursive and reward_centering:
+            raise ValueError("reward_centering needs the batch solve: pass critic_recursive=False")
         if recursive and ridge <= 0.0:
             raise ValueError("ridge must be > 0 with recursive=True: the initial inverse is I / ridge")
         if not 0.0 <= forgetting <= 1.0:
@@ -79,8 +90,13 @@ class LSTDQCritic:
         self.b = np.zeros(size)
         self.A_inv = np.eye(size) / ridge if recursive else np.zeros((0, 0))
         self.weights = np.zeros(size)
+        self.reward_centering = reward_centering
+        # Σρf and [Σρ, Σρr] of the statistics kept: b - r̄ Σρf is b of the centred rewards.
+        self.feature_sum = np.zeros(size if reward_centering else 0)
+        self.reward_sums = np.zeros(2 if reward_centering else 0)
         self.n_fallbacks = 0
         self._carry: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+        self._carry_sums: tuple[np.ndarray, np.ndarray] | None = None
 
     @property
     def compatible_weights(self) -> np.ndarray:
@@ -94,7 +110,17 @@ class LSTDQCritic:
 
     def arrays(self) -> dict[str, np.ndarray]:
         """:return: the statistics and weights to save with the model"""
-        return {"A": self.A, "b": self.b, "A_inv": self.A_inv, "weights": self.weights}
+        arrays = {"A": self.A, "b": self.b, "A_inv": self.A_inv, "weights": self.weights}
+        if self.reward_centering:
+            arrays.update(feature_sum=self.feature_sum, reward_sums=self.reward_sums)
+        return arrays
+
+    @property
+    def mean_reward(self) -> float:
+        """:return: ``r̄``, the mean reward the critic centres by (0 without centring)"""
+        if not self.reward_centering or self.reward_sums[0] <= 0:
+            return 0.0
+        return float(self.reward_sums[1] / self.reward_sums[0])
 
     def start_batch(self) -> None:
         """
@@ -103,10 +129,12 @@ class LSTDQCritic:
         """
         if self.forgetting == 0.0:
             self._carry = None
+            self._carry_sums = None
         else:
             kappa = self.forgetting
             inv = self.A_inv / kappa if self.recursive else self.A_inv
             self._carry = (kappa * self.A, kappa * self.b, inv)
+            self._carry_sums = (kappa * self.feature_sum, kappa * self.reward_sums)
 
     def fit(
         self,
@@ -137,12 +165,25 @@ class LSTDQCritic:
         if self._carry is not None:
             A += self._carry[0]
             b += self._carry[1]
+        if self.reward_centering:
+            b = b - self._centre(weighted, sample_weights, rewards)
         if self.ridge:
             A = A.copy()
             # A strided view of the diagonal: a tenth of the cost of fancy indexing with diag_indices_from.
             A.ravel()[:: A.shape[0] + 1] += self.ridge
         solution, rcond, fallback = self._solve(A, b)
         return self._finish(solution, 1.0 / rcond if rcond > 0 else np.inf, fallback)
+
+    def _centre(self, weighted: np.ndarray, sample_weights: np.ndarray | None, rewards: np.ndarray) -> np.ndarray:
+        """Update the kept sums with the batch and return ``r̄ Σρf``, what centring takes off ``b``."""
+        np.sum(weighted, axis=0, out=self.feature_sum)
+        weight = float(len(rewards)) if sample_weights is None else float(np.sum(sample_weights))
+        weighted_rewards = float(np.sum(rewards)) if sample_weights is None else float(sample_weights @ rewards)
+        self.reward_sums[...] = (weight, weighted_rewards)
+        if self._carry_sums is not None:
+            self.feature_sum += self._carry_sums[0]
+            self.reward_sums += self._carry_sums[1]
+        return self.mean_reward * self.feature_sum
 
     def _solve(self, A: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, float, bool]:
         # LU solve with LAPACK's O(k²) condition estimate from the same factors: a full SVD per trial

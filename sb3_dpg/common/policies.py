@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from abc import abstractmethod
 from collections.abc import Callable
 from typing import Any
@@ -57,6 +58,11 @@ class LinearPolicy(BasePolicy):
     :param critic_ridge: ridge term ``λ`` of LSTD-Q
     :param critic_forgetting: forgetting factor ``κ`` for statistics kept across trials
     :param critic_recursive: Sherman-Morrison updates instead of one solve per trial
+    :param critic_curvature: give the critic one more action feature, ``½‖a - μ_θ(s)‖²``, whose weight
+        estimates the curvature of ``Q`` along the actions (read by the trust-region step's Newton
+        length and by adaptive exploration)
+    :param critic_reward_centering: fit the critic to centred rewards (see
+        :class:`~sb3_dpg.common.lstd.LSTDQCritic`)
     :param seed: seed for random centres and the initial θ
     """
 
@@ -74,6 +80,8 @@ class LinearPolicy(BasePolicy):
         critic_ridge: float = 0.03,
         critic_forgetting: float = 0.9,
         critic_recursive: bool = False,
+        critic_curvature: bool = False,
+        critic_reward_centering: bool = False,
         seed: int | None = None,
     ) -> None:
         check_observation_space(observation_space)
@@ -108,13 +116,15 @@ class LinearPolicy(BasePolicy):
             and np.array_equal(self.action_centre + self.action_half_width, high)
         )
         self.theta = rng.uniform(-init_scale, init_scale, size=self.n_params) if init_scale > 0 else np.zeros(self.n_params)
+        self.critic_curvature = bool(critic_curvature)
         self.critic = LSTDQCritic(
-            self.n_params,
+            self.n_params + int(self.critic_curvature),
             self.value_map.n_features,
             gamma=gamma,
             ridge=critic_ridge,
             forgetting=critic_forgetting,
             recursive=critic_recursive,
+            reward_centering=critic_reward_centering,
         )
         self._constructor_kwargs = dict(
             features=features,
@@ -126,6 +136,8 @@ class LinearPolicy(BasePolicy):
             critic_ridge=critic_ridge,
             critic_forgetting=critic_forgetting,
             critic_recursive=critic_recursive,
+            critic_curvature=critic_curvature,
+            critic_reward_centering=critic_reward_centering,
             seed=seed,
         )
         self._register_numpy_buffer("actor_theta", self.theta)
@@ -347,5 +359,16 @@ class LinearPolicy(BasePolicy):
         mean = self.mean_actions(phi, theta)
         compatible = self.compatible_features(phi, actions, mean)
         rho = self.importance_weights(actions, mean, behaviour_mean, behaviour_std)
-        fit = self.critic.fit(compatible, psi, next_psi, rewards, rho)
+        if not self.critic_curvature:
+            fit = self.critic.fit(compatible, psi, next_psi, rewards, rho)
+            return fit, lambda: self.gradient(phi, compatible, fit.compatible_weights, rho)
+        # ½‖a - μ‖² is zero under the target policy at s', like the compatible features: it joins their block.
+        offset = actions - mean
+        curvature_feature = 0.5 * np.sum(offset * offset, axis=1, keepdims=True)
+        joint = self.critic.fit(np.concatenate([compatible, curvature_feature], axis=1), psi, next_psi, rewards, rho)
+        fit = dataclasses.replace(
+            joint,
+            compatible_weights=joint.compatible_weights[: self.n_params],
+            curvature=float(joint.compatible_weights[self.n_params]),
+        )
         return fit, lambda: self.gradient(phi, compatible, fit.compatible_weights, rho)

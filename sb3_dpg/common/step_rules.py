@@ -19,6 +19,52 @@ from typing import Any
 import numpy as np
 
 
+class ActionGeometry:
+    """
+    How a parameter step moves the mean action on one trial's states.
+
+    The policies here are linear in their features, ``μ_θ(s) = Θᵀφ(s)``, so a step ``Δθ = vec(ΔΘ)``
+    changes the mean action at ``s_t`` by ``ΔΘᵀφ(s_t)``, and the mean squared change over the trial is
+    ``Δθᵀ M̂ Δθ`` with ``M̂ = I_m ⊗ ΦᵀΦ/T`` -- the deterministic policy's metric ``M̂_μ`` (Islam 2015,
+    eq. 2.31), which is ``σ²`` times the Fisher matrix of a Gaussian policy with fixed ``σ``. Actions are
+    in the policy's normalised units (the action box is ``[-1, 1]^m``).
+
+    :param phi: policy features of the trial's states ``Φ``, ``(T, n)``
+    :param mean: the mean actions ``μ_θ(s_t)`` at the parameters the step starts from, ``(T, m)``
+    """
+
+    __slots__ = ("mean", "phi")
+
+    def __init__(self, phi: np.ndarray, mean: np.ndarray) -> None:
+        self.phi = phi
+        self.mean = mean
+
+    def action_change(self, delta: np.ndarray) -> np.ndarray:
+        """
+        :param delta: a parameter step ``Δθ``
+        :return: ``ΔΘᵀφ(s_t)`` for every state of the trial, ``(T, m)``
+        """
+        return self.phi @ delta.reshape(self.mean.shape[1], self.phi.shape[1]).T
+
+    def rms_change(self, delta: np.ndarray) -> float:
+        """:return: ``√(Δθᵀ M̂ Δθ)``, the root-mean-square change of the mean action"""
+        change = self.action_change(delta)
+        return math.sqrt(float(np.mean(np.sum(change * change, axis=1))))
+
+    def fit_change(self, change: np.ndarray, ridge: float = 1e-3) -> np.ndarray:
+        """
+        The parameter step whose action change fits ``change`` best in least squares.
+
+        :param change: the wanted change of the mean action at every state, ``(T, m)``
+        :param ridge: Tikhonov term relative to the mean diagonal of ``ΦᵀΦ`` (features that are never
+            active get no step)
+        :return: ``Δθ``
+        """
+        gram = self.phi.T @ self.phi
+        gram.ravel()[:: gram.shape[0] + 1] += ridge * max(float(np.trace(gram)) / len(gram), 1e-300)
+        return np.linalg.solve(gram, self.phi.T @ change).T.ravel()
+
+
 class DirectionEstimate:
     """
     What one critic fit says about the objective at a parameter vector.
@@ -27,13 +73,27 @@ class DirectionEstimate:
         asked for: a natural step needs only ``w``, so ``g`` is formed only for the rules and the
         logger that read it
     :param direction: the update direction ``d`` (``g`` for vanilla, ``w`` for natural)
+    :param geometry: how parameter steps move the mean action on the trial's states (read by the
+        trust-region rule); ``None`` where the caller has no batch
+    :param compatible_weights: the critic's ``w`` (``∇_a Q(s, a) = Wᵀφ(s)`` at ``a = μ_θ(s)``)
+    :param curvature: the critic's estimate of ``∂²Q/∂a²`` along the actions, when it has one
     """
 
-    __slots__ = ("_gradient", "direction")
+    __slots__ = ("_gradient", "compatible_weights", "curvature", "direction", "geometry")
 
-    def __init__(self, gradient: np.ndarray | Callable[[], np.ndarray], direction: np.ndarray) -> None:
+    def __init__(
+        self,
+        gradient: np.ndarray | Callable[[], np.ndarray],
+        direction: np.ndarray,
+        geometry: ActionGeometry | None = None,
+        compatible_weights: np.ndarray | None = None,
+        curvature: float | None = None,
+    ) -> None:
         self._gradient = gradient
         self.direction = direction
+        self.geometry = geometry
+        self.compatible_weights = compatible_weights
+        self.curvature = curvature
 
     @property
     def gradient(self) -> np.ndarray:
@@ -227,6 +287,9 @@ class StepRule(ABC):
     :param max_step_norm: cap on ``‖Δθ‖`` (``None`` for no cap)
     """
 
+    #: Whether the rule reads the critic's curvature estimate (the policy's critic then has the feature).
+    uses_curvature: bool = False
+
     def __init__(self, max_step_norm: float | None = None) -> None:
         if max_step_norm is not None:
             _check_positive("max_step_norm", max_step_norm)
@@ -395,12 +458,119 @@ class NesterovMomentum(ClassicalMomentum):
     lookahead = True
 
 
+class TrustRegionStep(StepRule):
+    """
+    A step measured in action space: the mean action moves by a root-mean-square ``ε_t`` over the
+    trial's states, whatever the scale of the rewards, the features or the action box (the default
+    step rule of :class:`~sb3_dpg.DPG`, :class:`~sb3_dpg.NDPG`, :class:`~sb3_dpg.SPG` and :class:`~sb3_dpg.NSPG`).
+
+    ``Δθ = ε_t d / √(dᵀ M̂ d)``, where ``√(dᵀ M̂ d)`` is the RMS change of ``μ_θ`` per unit step along
+    ``d`` (see :class:`ActionGeometry`). This is the normalisation of the natural policy gradient
+    (Kakade 2002; Peters & Schaal 2008) and of TRPO's step (Schulman et al. 2015) with the trust region
+    measured in actions: for the natural DPG direction ``dᵀM̂d = gᵀw``, and for a Gaussian policy of
+    fixed ``σ_π`` the mean KL divergence of the step is ``ε_t² / (2σ_π²)``.
+
+    The length is the shorter of the radius and a fraction of the Newton step (``newton``): where the
+    critic's quadratic model of ``Q`` along the actions is concave, its maximiser is ``‖∇_aQ‖/|h|``
+    away, so the steps shrink as the policy nears a maximum and the iterates settle without a schedule
+    to tune. The radius may also decay, ``ε_t = radius / √(1 + (t-1)/decay_trials)``.
+
+    With ``action_bound`` (default 1, the edge of the action box), the wanted change is projected:
+    the new mean is ``clip(μ + Δμ, -bound, bound)`` at every state of the trial: the step is the
+    unprojected one plus the least-squares fit of the clipped part, ``clip(μ + Δμ) - (μ + Δμ)``. A
+    mean outside the box -- where every behaviour action is clipped, the reward no longer depends on
+    the noise and the critic's compatible weights vanish -- is pulled back to the edge instead of
+    freezing there.
+
+    :param radius: ``ε_1``, the RMS change of the mean action in the first trial, in half-widths of
+        the action box
+    :param decay_trials: trials over which the radius falls by ``√2``; ``None`` (default) keeps it
+        constant, and the Newton length makes the steps shrink
+    :param action_bound: the box edge of the projection (``None`` disables it)
+    :param newton: a fraction ``η`` of the Newton step in action space, used where it is shorter than the
+        radius: the critic estimates the curvature ``h = ∂²Q/∂a²`` (a feature ``½‖a - μ‖²``), and where
+        ``h < 0`` the maximiser of the critic's quadratic model lies ``‖∇_aQ‖/|h|`` away, i.e. an RMS change
+        of ``√(wᵀM̂w)/|h|``. The step then shrinks with the gradient, so the iterates settle without a fast
+        radius decay (a trust-region Newton step; Nocedal & Wright 2006, ch. 4). ``None`` disables it.
+    :param min_change: a direction that moves the mean action by less than this per unit step carries
+        no information: no step is taken (counted as a guard event)
+    :param max_step_norm: cap on ``‖Δθ‖``
+    """
+
+    def __init__(
+        self,
+        radius: float = 0.1,
+        decay_trials: float | None = None,
+        action_bound: float | None = 1.0,
+        newton: float | None = 0.5,
+        min_change: float = 1e-12,
+        max_step_norm: float | None = None,
+    ) -> None:
+        super().__init__(max_step_norm)
+        _check_positive("radius", radius)
+        if decay_trials is not None:
+            _check_positive("decay_trials", decay_trials)
+        if action_bound is not None:
+            _check_positive("action_bound", action_bound)
+        _check_positive("min_change", min_change)
+        self.radius = float(radius)
+        self.decay_trials = None if decay_trials is None else float(decay_trials)
+        self.action_bound = None if action_bound is None else float(action_bound)
+        if newton is not None:
+            _check_positive("newton", newton)
+        self.newton = None if newton is None else float(newton)
+        self.min_change = float(min_change)
+        self.last_radius = self.radius
+        self.last_change = 0.0
+        self.projected = 0
+
+    @property
+    def uses_curvature(self) -> bool:  # type: ignore[override]
+        """:return: whether the critic must estimate the curvature (for the Newton length)"""
+        return self.newton is not None
+
+    def current_radius(self) -> float:
+        """:return: ``ε_t`` for the current trial"""
+        if self.decay_trials is None:
+            return self.radius
+        return self.radius / math.sqrt(1.0 + (self.t - 1) / self.decay_trials)
+
+    def _step(self, theta: np.ndarray, estimate_at: EstimateFn) -> StepUpdate:
+        estimate = estimate_at(theta)
+        geometry = estimate.geometry
+        if geometry is None:
+            raise ValueError("The trust-region step needs the trial's features: the estimate carries no ActionGeometry")
+        direction = estimate.direction
+        change = geometry.action_change(direction)
+        rms = math.sqrt(float(np.mean(np.sum(change * change, axis=1))))
+        self.last_radius = length = self.current_radius()
+        if not (math.isfinite(rms) and rms > self.min_change):
+            return StepUpdate(np.zeros_like(direction), 0.0, estimate, True)
+        curvature, weights = estimate.curvature, estimate.compatible_weights
+        if self.newton is not None and curvature is not None and weights is not None and curvature < 0.0:
+            length = min(length, self.newton * geometry.rms_change(weights) / -curvature)
+        self.last_change = length
+        scale = length / rms
+        delta = scale * direction
+        if self.action_bound is not None:
+            bound = self.action_bound
+            target = geometry.mean + scale * change
+            clipped = np.clip(target, -bound, bound)
+            if not np.array_equal(clipped, target):
+                self.projected += 1
+                delta = delta + geometry.fit_change(clipped - target)
+        return StepUpdate(delta, scale, estimate)
+
+    def diagnostics(self) -> dict[str, float]:
+        return {"trust_radius": self.last_radius, "action_change": self.last_change, "projected_steps": float(self.projected)}
+
+
 def _check_positive(name: str, value: float) -> None:
     if not (isinstance(value, (int, float, np.floating, np.integer)) and value > 0 and math.isfinite(value)):
         raise ValueError(f"{name} must be a positive finite number, got {value!r}")
 
 
-STEP_RULES = ("constant", "decay", "modified", "adaptive_initial", "adaptive", "momentum", "nesterov")
+STEP_RULES = ("constant", "decay", "modified", "adaptive_initial", "adaptive", "momentum", "nesterov", "trust_region")
 
 
 def make_step_rule(step_rule: str | StepRule | StepSchedule | float = "decay", **kwargs: Any) -> StepRule:
@@ -435,6 +605,8 @@ def make_step_rule(step_rule: str | StepRule | StepSchedule | float = "decay", *
         return copy.deepcopy(step_rule)
     if step_rule == "adaptive":
         return AdaptiveStep(**kwargs)  # its own max_step_norm default (and an explicit None) apply
+    if step_rule == "trust_region":
+        return TrustRegionStep(**kwargs)
     kwargs = dict(kwargs)
     max_step_norm = kwargs.pop("max_step_norm", None)
     if isinstance(step_rule, StepSchedule) or (isinstance(step_rule, (int, float)) and not isinstance(step_rule, bool)):

@@ -6,8 +6,12 @@ from typing import Any, ClassVar
 
 from stable_baselines3.common.policies import BasePolicy
 
-from sb3_dpg.common.base_class import LinearPolicyGradient
+from sb3_dpg.common.base_class import SHARED_DEFAULTS, THESIS_CRITIC, LinearPolicyGradient
 from sb3_dpg.dpg.policies import LinearDeterministicPolicy
+
+#: The adaptive classes are the thesis's Matsubara step (its ``c`` is in units of the return): they keep
+#: the thesis's exploration and critic, with which that step was tuned.
+_ADAPTIVE_DEFAULTS: dict[str, Any] = {"behaviour_std": 0.4, **THESIS_CRITIC}
 
 
 class DPG(LinearPolicyGradient):
@@ -19,26 +23,41 @@ class DPG(LinearPolicyGradient):
     ``behaviour_std = 0`` collects with the deterministic policy itself: the compatible features
     vanish, so the critic sees no action-dependence and θ does not move (the thesis's σ = 0 case).
 
+    The defaults are the ones shared by every task (:data:`~sb3_dpg.common.base_class.SHARED_DEFAULTS`):
+    the trust-region step in action space, exploration annealed from σ = 0.4 to 0.1 and a critic
+    refitted on the last 10 trials with centred rewards. ``thesis_settings`` holds the settings of the
+    thesis's reproduction (decay ``a/(t+b)``, σ = 0.4, forgetting 0.9), which its figure recipes pin.
+
     :param policy: ``"LinearPolicy"`` (:class:`LinearDeterministicPolicy`), or the env
     :param env: the environment or its id
-    :param step_rule: the step rule (default ``"decay"``, ``a/(t+b)``)
+    :param step_rule: the step rule (default ``"trust_region"``)
     :param step_rule_kwargs: its keyword arguments
     :param direction: ``"vanilla"`` (``d = g``) or ``"natural"`` (``d = w``)
-    :param behaviour_std: ``σ_β`` of the Gaussian exploration noise
+    :param behaviour_std: the exploration: a float ``σ_β``, a rule name (default ``"anneal"``) or an
+        :class:`~sb3_dpg.common.exploration.Exploration`
+    :param behaviour_std_kwargs: the exploration rule's keyword arguments
+    :param critic_window: trials of data the critic refits for the current θ
+    :param critic_forgetting: forgetting factor of the carried critic statistics (with a window of 1)
+    :param critic_reward_centering: fit the critic to centred rewards
     :param kwargs: see :class:`~sb3_dpg.common.base_class.LinearPolicyGradient`
     """
 
     policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {"LinearPolicy": LinearDeterministicPolicy}
     default_decay: ClassVar[dict[str, float]] = {"a": 5.0, "b": 50.0}
+    thesis_settings: ClassVar[dict[str, Any]] = {"step_rule": "decay", "behaviour_std": 0.4, **THESIS_CRITIC}
 
     def __init__(
         self,
         policy: Any = "LinearPolicy",
         env: Any = None,
-        step_rule: Any = "decay",
+        step_rule: Any = SHARED_DEFAULTS["step_rule"],
         step_rule_kwargs: dict[str, Any] | None = None,
         direction: str = "vanilla",
-        behaviour_std: float = 0.4,
+        behaviour_std: Any = SHARED_DEFAULTS["behaviour_std"],
+        behaviour_std_kwargs: dict[str, Any] | None = None,
+        critic_window: int = SHARED_DEFAULTS["critic_window"],
+        critic_forgetting: float = SHARED_DEFAULTS["critic_forgetting"],
+        critic_reward_centering: bool = SHARED_DEFAULTS["critic_reward_centering"],
         **kwargs: Any,
     ) -> None:
         if behaviour_std is None:
@@ -50,6 +69,10 @@ class DPG(LinearPolicyGradient):
             step_rule_kwargs=step_rule_kwargs,
             direction=direction,
             behaviour_std=behaviour_std,
+            behaviour_std_kwargs=behaviour_std_kwargs,
+            critic_window=critic_window,
+            critic_forgetting=critic_forgetting,
+            critic_reward_centering=critic_reward_centering,
             **kwargs,
         )
 
@@ -72,8 +95,10 @@ class ADPG(DPG):
     See :class:`DPG` for the parameters; ``step_rule_kwargs=dict(c=...)`` sets ``c``.
     """
 
+    thesis_settings: ClassVar[dict[str, Any]] = {"step_rule": "adaptive", "behaviour_std": 0.4, **THESIS_CRITIC}
+
     def __init__(self, policy: Any = "LinearPolicy", env: Any = None, step_rule: Any = "adaptive", **kwargs: Any) -> None:
-        super().__init__(policy, env, step_rule=step_rule, **kwargs)
+        super().__init__(policy, env, step_rule=step_rule, **{**_ADAPTIVE_DEFAULTS, **kwargs})
 
 
 class ANDPG(DPG):
@@ -81,6 +106,8 @@ class ANDPG(DPG):
     Adaptive natural DPG: ``Δθ = (c/√t) w / (gᵀw)`` (Islam 2015, eq. 2.25-2.26).
     See :class:`DPG` for the parameters.
     """
+
+    thesis_settings: ClassVar[dict[str, Any]] = {"step_rule": "adaptive", **_ADAPTIVE_DEFAULTS}
 
     def __init__(
         self,
@@ -90,4 +117,4 @@ class ANDPG(DPG):
         direction: str = "natural",
         **kwargs: Any,
     ) -> None:
-        super().__init__(policy, env, step_rule=step_rule, direction=direction, **kwargs)
+        super().__init__(policy, env, step_rule=step_rule, direction=direction, **{**_ADAPTIVE_DEFAULTS, **kwargs})

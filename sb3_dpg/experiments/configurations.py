@@ -23,7 +23,7 @@ _DPG_NESTEROV = {"momentum": 0.99, "a": 0.1, "b": 100.0}
 _SPG_MOMENTUM = {"momentum": 0.995, "a": 1.0, "b": 1000.0}
 _SPG_NESTEROV = {"momentum": 0.99, "a": 0.1, "b": 100.0}
 
-FIGURE_4_22: dict[str, tuple[str, dict[str, Any]]] = {
+_FIGURE_4_22_CURVES: dict[str, tuple[str, dict[str, Any]]] = {
     "SPG": ("SPG", {}),
     "NSPG": ("NSPG", {}),
     "ASPG": ("ASPG", {}),
@@ -38,6 +38,13 @@ FIGURE_4_22: dict[str, tuple[str, dict[str, Any]]] = {
     "DPG Nesterov": ("DPG", {"step_rule": "nesterov", "step_rule_kwargs": dict(_DPG_NESTEROV)}),
     "DPG σ=0": ("DPG", {"behaviour_std": 0.0}),
     "NDPG σ=0": ("NDPG", {"behaviour_std": 0.0}),
+}
+
+#: The fourteen curves, each on the thesis's settings of its class (``thesis_settings``: step rule,
+#: exploration and critic as the thesis's reproduction ran them) with the curve's own on top.
+FIGURE_4_22: dict[str, tuple[str, dict[str, Any]]] = {
+    label: (algorithm, {**ALGORITHMS[algorithm].thesis_settings, **kwargs})
+    for label, (algorithm, kwargs) in _FIGURE_4_22_CURVES.items()
 }
 
 

@@ -61,10 +61,12 @@ class LinearGaussianPolicy(LinearPolicy):
     def importance_weights(
         self, actions: np.ndarray, mean: np.ndarray, behaviour_mean: np.ndarray, behaviour_std: float
     ) -> np.ndarray | None:
-        if behaviour_std == self.std and np.array_equal(mean, behaviour_mean):
+        if np.ndim(behaviour_std) == 0 and behaviour_std == self.std and np.array_equal(mean, behaviour_mean):
             return None  # on-policy: ρ ≡ 1
+        # One σ_β per row where the data come from behaviour policies of several trials.
+        std = behaviour_std if np.ndim(behaviour_std) == 0 else np.asarray(behaviour_std)[:, None]
         log_target = -0.5 * np.sum(((actions - mean) / self.std) ** 2, axis=1) - self.action_dim * np.log(self.std)
-        log_behaviour = -0.5 * np.sum(((actions - behaviour_mean) / behaviour_std) ** 2, axis=1) - self.action_dim * np.log(
-            behaviour_std
+        log_behaviour = -0.5 * np.sum(((actions - behaviour_mean) / std) ** 2, axis=1) - self.action_dim * np.log(
+            np.ravel(std) if np.ndim(std) else std
         )
         return np.minimum(np.exp(np.minimum(log_target - log_behaviour, 50.0)), self.max_importance_weight)

@@ -6,7 +6,7 @@ from typing import Any, ClassVar
 
 from stable_baselines3.common.policies import BasePolicy
 
-from sb3_dpg.common.base_class import LinearPolicyGradient
+from sb3_dpg.common.base_class import SHARED_DEFAULTS, THESIS_CRITIC, LinearPolicyGradient
 from sb3_dpg.spg.policies import LinearGaussianPolicy
 
 
@@ -25,27 +25,39 @@ class SPG(LinearPolicyGradient):
     :param policy_std: ``σ_π``, the target policy's fixed standard deviation
     :param behaviour_std: ``σ_β > 0``, or ``None`` for on-policy sampling from ``π``
     :param max_importance_weight: ``ρ_max``
+    :param critic_window: trials of data the critic refits for the current θ (importance-weighted
+        against the behaviour policy each was collected with)
+    :param critic_forgetting: forgetting factor of the carried critic statistics (with a window of 1)
+    :param critic_reward_centering: fit the critic to centred rewards
     :param kwargs: see :class:`~sb3_dpg.common.base_class.LinearPolicyGradient`
+
+    The step rule and critic defaults are shared by every task (the trust-region step, a 10-trial
+    critic window, centred rewards); ``thesis_settings`` holds the thesis's (decay, forgetting 0.9).
     """
 
     policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {"LinearPolicy": LinearGaussianPolicy}
     default_decay: ClassVar[dict[str, float]] = {"a": 5.0, "b": 50.0}
+    thesis_settings: ClassVar[dict[str, Any]] = {"step_rule": "decay", **THESIS_CRITIC}
 
     def __init__(
         self,
         policy: Any = "LinearPolicy",
         env: Any = None,
-        step_rule: Any = "decay",
+        step_rule: Any = SHARED_DEFAULTS["step_rule"],
         step_rule_kwargs: dict[str, Any] | None = None,
         direction: str = "vanilla",
         policy_std: float = 0.5,
-        behaviour_std: float | None = None,
+        behaviour_std: Any = None,
         max_importance_weight: float = 10.0,
+        critic_window: int = SHARED_DEFAULTS["critic_window"],
+        critic_forgetting: float = SHARED_DEFAULTS["critic_forgetting"],
+        critic_reward_centering: bool = SHARED_DEFAULTS["critic_reward_centering"],
         **kwargs: Any,
     ) -> None:
         if not (isinstance(policy_std, (int, float)) and policy_std > 0):
             raise ValueError(f"policy_std (σ_π) must be > 0, got {policy_std!r}")
-        if behaviour_std is not None and not behaviour_std > 0:
+        numeric = isinstance(behaviour_std, (int, float)) and not isinstance(behaviour_std, bool)
+        if numeric and not behaviour_std > 0:
             raise ValueError(
                 f"SPG's behaviour_std must be > 0 (importance weights need a behaviour density), got {behaviour_std!r}; "
                 "use behaviour_std=None to sample on-policy from π"
@@ -61,12 +73,15 @@ class SPG(LinearPolicyGradient):
             step_rule_kwargs=step_rule_kwargs,
             direction=direction,
             behaviour_std=behaviour_std,
+            critic_window=critic_window,
+            critic_forgetting=critic_forgetting,
+            critic_reward_centering=critic_reward_centering,
             **kwargs,
         )
 
     @property
     def behaviour_scale(self) -> float:
-        return self.policy_std if self.behaviour_std is None else float(self.behaviour_std)
+        return self.policy_std if self.exploration is None else super().behaviour_scale
 
     def _policy_kwargs(self) -> dict[str, Any]:
         return {
@@ -91,12 +106,16 @@ class NSPG(SPG):
 class ASPG(SPG):
     """SPG with Matsubara's adaptive step ``(c/√t) g/(gᵀg)``. See :class:`SPG` for the parameters."""
 
+    thesis_settings: ClassVar[dict[str, Any]] = {"step_rule": "adaptive", **THESIS_CRITIC}
+
     def __init__(self, policy: Any = "LinearPolicy", env: Any = None, step_rule: Any = "adaptive", **kwargs: Any) -> None:
-        super().__init__(policy, env, step_rule=step_rule, **kwargs)
+        super().__init__(policy, env, step_rule=step_rule, **{**THESIS_CRITIC, **kwargs})
 
 
 class ANSPG(SPG):
     """Adaptive natural SPG: ``(c/√t) w/(gᵀw)``. See :class:`SPG` for the parameters."""
+
+    thesis_settings: ClassVar[dict[str, Any]] = {"step_rule": "adaptive", **THESIS_CRITIC}
 
     def __init__(
         self,
@@ -106,4 +125,4 @@ class ANSPG(SPG):
         direction: str = "natural",
         **kwargs: Any,
     ) -> None:
-        super().__init__(policy, env, step_rule=step_rule, direction=direction, **kwargs)
+        super().__init__(policy, env, step_rule=step_rule, direction=direction, **{**THESIS_CRITIC, **kwargs})

@@ -1,0 +1,229 @@
+"""
+Exploration: the behaviour policy's noise, ``a_t = μ_θ(s_t) + x_t``, as a piece of its own.
+
+A rule says two things about the noise ``x_t`` that the behaviour policy adds to the target policy's
+mean (in the policy's normalised action units, half-widths of the action box): its standard deviation
+``σ_t`` in each trial, and its correlation ``ρ`` from one step to the next,
+
+    ``x_t = ρ x_{t-1} + √(1 - ρ²) σ_t z_t``,  ``z_t ~ N(0, I)``,
+
+a discretised Ornstein-Uhlenbeck process with stationary standard deviation ``σ_t`` (Uhlenbeck &
+Ornstein 1930; the exploration of DDPG, Lillicrap et al. 2016). ``ρ = 0`` is the thesis's white
+Gaussian noise (Islam 2015, §2.8). Correlated noise moves the state further from where the target
+policy would take it than white noise of the same size, which is what tasks with a distant reward
+(MountainCar) need. The deterministic policy gradient needs no behaviour density, so any ``ρ`` is
+valid; the stochastic one weights samples by ``π/β`` with ``β``'s conditional density, a Gaussian
+of mean ``μ + ρ x_{t-1}`` and standard deviation ``√(1 - ρ²) σ_t``.
+
+Rules are registered by name in :data:`EXPLORATION_RULES` (``behaviour_std="anneal"``); a float is
+:class:`ConstantExploration`. Their state (trial counter, the noise ``x``) is saved with the model.
+"""
+
+from __future__ import annotations
+
+import math
+from abc import ABC, abstractmethod
+from collections.abc import Callable
+from typing import Any, ClassVar
+
+import numpy as np
+
+from sb3_dpg.common.noise import BlockNormalNoise
+
+EXPLORATION_RULES: dict[str, type[Exploration]] = {}
+
+
+def register_exploration(name: str) -> Callable[[type[Exploration]], type[Exploration]]:
+    """
+    Register an exploration rule under ``name`` (the string users and rl-zoo files pass as ``behaviour_std``).
+
+    :param name: the rule's name
+    :return: a class decorator
+    """
+
+    def register(rule: type[Exploration]) -> type[Exploration]:
+        if name in EXPLORATION_RULES:
+            raise ValueError(f"An exploration rule named {name!r} is already registered")
+        EXPLORATION_RULES[name] = rule
+        rule.name = name
+        return rule
+
+    return register
+
+
+class Exploration(ABC):
+    """
+    Base class: the behaviour noise's ``σ_t`` (per trial) and correlation ``ρ``.
+
+    :param correlation: ``ρ ∈ [0, 1)``, the noise's correlation from one step to the next
+    """
+
+    name: ClassVar[str] = ""
+    #: Optuna search space of the rule's keyword arguments: name -> (low, high, log scale).
+    search_space: ClassVar[dict[str, tuple[float, float, bool]]] = {"correlation": (0.0, 0.99, False)}
+
+    def __init__(self, correlation: float = 0.0) -> None:
+        if not (isinstance(correlation, (int, float, np.floating)) and 0.0 <= correlation < 1.0):
+            raise ValueError(f"correlation (ρ of the behaviour noise) must be in [0, 1), got {correlation!r}")
+        self.correlation = float(correlation)
+        self.t = 0
+        self.total_trials: int | None = None
+        self.state: np.ndarray | None = None  # x_{t-1}, one row per env
+
+    @property
+    @abstractmethod
+    def std(self) -> float:
+        """:return: ``σ_t``, the noise's standard deviation in the coming trial"""
+
+    def plan(self, total_trials: int) -> None:
+        """
+        :param total_trials: the planned number of trials ``T`` (for rules tied to progress)
+        """
+        self.total_trials = max(int(total_trials), 1)
+
+    def end_trial(self) -> None:
+        """Advance to the next trial (adaptive rules also read what the trial showed)."""
+        self.t += 1
+
+    @property
+    def conditional_std(self) -> float:
+        """:return: the standard deviation of ``x_t`` given ``x_{t-1}``: ``√(1 - ρ²) σ_t``"""
+        return math.sqrt(1.0 - self.correlation**2) * self.std
+
+    def noise(self, source: BlockNormalNoise, shape: tuple[int, int]) -> NoiseStream:
+        """
+        :param source: the model's standard normal values
+        :param shape: ``(n_envs, action_dim)``
+        :return: the trial's noise, step by step
+        """
+        return NoiseStream(self, source, shape)
+
+    def diagnostics(self) -> dict[str, float]:
+        """:return: values for the logger"""
+        return {"behaviour_std": self.std}
+
+
+class NoiseStream:
+    """
+    One trial's behaviour noise ``x_t``; ``offsets`` is ``ρ x_{t-1}``, the part of the behaviour mean
+    that the noise already fixed before the step (zero for white noise).
+
+    :param rule: the exploration rule
+    :param source: standard normal values
+    :param shape: ``(n_envs, action_dim)``
+    """
+
+    def __init__(self, rule: Exploration, source: BlockNormalNoise, shape: tuple[int, int]) -> None:
+        self.rule = rule
+        self.correlation = rule.correlation
+        self._innovations = source.rows(shape, rule.conditional_std if self.correlation else rule.std)
+        if self.correlation and (rule.state is None or rule.state.shape != shape):
+            rule.state = np.zeros(shape)
+
+    def step(self) -> tuple[np.ndarray, np.ndarray | None]:
+        """:return: ``x_t`` and ``ρ x_{t-1}`` (``None`` for white noise)"""
+        innovation = next(self._innovations)
+        if not self.correlation:
+            return innovation, None
+        state = self.rule.state
+        assert state is not None
+        offset = self.correlation * state
+        noise = offset + innovation
+        self.rule.state = noise
+        return noise, offset
+
+    def end_episodes(self, dones: np.ndarray) -> None:
+        """Restart the noise of envs whose episode ended (as SB3 resets its action noise)."""
+        if self.correlation and self.rule.state is not None:
+            self.rule.state[np.asarray(dones, dtype=bool)] = 0.0
+
+
+@register_exploration("constant")
+class ConstantExploration(Exploration):
+    """
+    A fixed ``σ``: the thesis's behaviour policy ``β = N(μ_θ(s), σ² I)`` (Islam 2015, §2.8) when ``ρ = 0``.
+
+    :param std: ``σ >= 0`` (0 collects with the target policy itself)
+    :param correlation: ``ρ``
+    """
+
+    search_space: ClassVar[dict[str, tuple[float, float, bool]]] = {
+        "std": (0.05, 1.0, True),
+        **Exploration.search_space,
+    }
+
+    def __init__(self, std: float = 0.4, correlation: float = 0.0) -> None:
+        super().__init__(correlation)
+        _check_std("std", std)
+        self._std = float(std)
+
+    @property
+    def std(self) -> float:
+        return self._std
+
+
+@register_exploration("anneal")
+class AnnealedExploration(Exploration):
+    """
+    ``σ_t`` falls linearly from ``initial`` to ``final`` over the first ``fraction`` of the planned trials,
+    then stays: wide exploration while the policy is far from a solution, less bias from the smoothing
+    of the action-value by the noise as it settles (the exploration schedule of DQN, Mnih et al. 2015,
+    on a Gaussian's width). The planned trials come from ``learn()``.
+
+    :param initial: ``σ_1``
+    :param final: ``σ`` at the end of the schedule
+    :param fraction: the share of the planned trials over which ``σ`` falls, in (0, 1]
+    :param correlation: ``ρ``
+    """
+
+    search_space: ClassVar[dict[str, tuple[float, float, bool]]] = {
+        "initial": (0.1, 1.0, True),
+        "final": (0.01, 0.4, True),
+        "fraction": (0.1, 1.0, False),
+        **Exploration.search_space,
+    }
+
+    def __init__(self, initial: float = 0.4, final: float = 0.1, fraction: float = 1.0, correlation: float = 0.0) -> None:
+        super().__init__(correlation)
+        _check_std("initial", initial)
+        _check_std("final", final)
+        if not 0.0 < fraction <= 1.0:
+            raise ValueError(f"fraction must be in (0, 1], got {fraction!r}")
+        self.initial = float(initial)
+        self.final = float(final)
+        self.fraction = float(fraction)
+
+    @property
+    def std(self) -> float:
+        if self.total_trials is None:
+            return self.initial
+        progress = min(self.t / (self.fraction * self.total_trials), 1.0)
+        return self.initial + (self.final - self.initial) * progress
+
+
+def _check_std(name: str, value: float) -> None:
+    if not (isinstance(value, (int, float, np.floating, np.integer)) and math.isfinite(value) and value >= 0):
+        raise ValueError(f"{name} (a standard deviation of the behaviour noise) must be a finite number >= 0, got {value!r}")
+
+
+def make_exploration(behaviour_std: float | str | Exploration, **kwargs: Any) -> Exploration:
+    """
+    Build an exploration rule from what a user or an rl-zoo file passes as ``behaviour_std``.
+
+    :param behaviour_std: a float (``ConstantExploration(std=...)``), a name of :data:`EXPLORATION_RULES`,
+        or an :class:`Exploration` (used as given)
+    :param kwargs: the rule's keyword arguments (``behaviour_std_kwargs``)
+    :return: the rule
+    """
+    if isinstance(behaviour_std, Exploration):
+        if kwargs:
+            raise ValueError("behaviour_std_kwargs cannot be combined with an Exploration instance")
+        return behaviour_std
+    if isinstance(behaviour_std, (int, float, np.floating, np.integer)) and not isinstance(behaviour_std, bool):
+        return ConstantExploration(float(behaviour_std), **kwargs)
+    if isinstance(behaviour_std, str) and behaviour_std in EXPLORATION_RULES:
+        return EXPLORATION_RULES[behaviour_std](**kwargs)
+    raise ValueError(
+        f"Unknown behaviour_std {behaviour_std!r}: pass a float σ >= 0, one of {sorted(EXPLORATION_RULES)} "
+        "(with behaviour_std_kwargs), or an Exploration instance"
+    )
