@@ -112,7 +112,7 @@ class BatchMDP(gym.Env[np.ndarray, np.ndarray], abc.ABC):
         Advance a batch of states by one step.
 
         The reward is that of the state the action is taken in, before the transition
-        (SPEC §5). The environment's own state is not touched.
+        (Islam 2015, §3.2). The environment's own state is not touched.
 
         :param states: Current states, shape ``(n, obs_dim)``.
         :param actions: Actions, shape ``(n, act_dim)`` (or anything of ``n * act_dim`` elements);

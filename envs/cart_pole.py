@@ -27,7 +27,7 @@ def wrap_angle(theta: np.ndarray) -> np.ndarray:
 class CartPoleMDP(BatchMDP):
     """
     Cart Pole MDP of Islam (2015), "Improving Convergence of Deterministic Policy Gradient
-    Algorithms in Reinforcement Learning", UCL, §3.2.3 (SPEC §5).
+    Algorithms in Reinforcement Learning", UCL, §3.2.3.
 
     The thesis took this MDP from its research group's library without describing it; this is
     the inverted pendulum on a cart of the LSPI benchmark (Wang, Tanaka and Griffin 1996;

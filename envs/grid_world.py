@@ -16,7 +16,7 @@ _MOVES = np.array([[0.0, 0.0], [-1.0, 0.0], [1.0, 0.0], [0.0, 1.0], [0.0, -1.0]]
 class GridWorldMDP(BatchMDP):
     """
     Grid World MDP of Islam (2015), "Improving Convergence of Deterministic Policy Gradient
-    Algorithms in Reinforcement Learning", UCL, §3.2.2 (SPEC §5).
+    Algorithms in Reinforcement Learning", UCL, §3.2.2.
 
     - State ``s ∈ [-bound, bound]²``; start ``(0, 0) + N(0, start_std²)`` per coordinate, clipped.
     - One continuous action ``a ∈ [0, 5]`` (clipped); ``k = ⌊a⌋`` picks a move, with ``a = 5``

@@ -13,7 +13,7 @@ from .base import BatchMDP, _check_finite, _check_non_negative, _check_positive
 class ToyMDP(BatchMDP):
     """
     Toy MDP of Islam (2015), "Improving Convergence of Deterministic Policy Gradient Algorithms in
-    Reinforcement Learning", UCL, §3.2.1 (SPEC §5).
+    Reinforcement Learning", UCL, §3.2.1.
 
     - State ``s ∈ [-bound, bound]`` (1-D), action ``a ∈ [-1, 1]`` (clipped).
     - Transition ``s' = s + a + ε``, ``ε ~ N(0, noise_std²)``; a successor outside

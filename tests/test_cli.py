@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
+import argparse
 from importlib import resources
 
 import numpy as np
 import pandas as pd
 import pytest
 
-from sb3_dpg.experiments.cli import build_parser, main, parse_grid_values, parse_value
+from sb3_dpg.experiments.cli import build_parser, main, numeric_parameters, parse_grid_values, parse_value
 from sb3_dpg.experiments.plotting import bootstrap_ci
 from sb3_dpg.experiments.results import load_results
 from sb3_dpg.experiments.sweep import failed_run_ids
@@ -25,11 +26,49 @@ def test_value_parsing():
     assert parse_grid_values("0.3") == [0.3]
     assert parse_grid_values("vanilla,natural") == ["vanilla", "natural"]
     assert parse_grid_values("{'a': 1},{'a': 2}") == [{"a": 1}, {"a": 2}]
+    assert parse_grid_values("0.1,None", "step_rule_kwargs.max_step_norm") == [0.1, None]
+    assert parse_grid_values("sqrt,linear", "step_rule_kwargs.form") == ["sqrt", "linear"]
+
+
+@pytest.mark.parametrize(
+    ("key", "text"),
+    [
+        ("behaviour_std", "0.1,abc"),  # a word among numbers
+        ("behaviour_std", "abc"),  # a word where the default is a number
+        ("step_rule_kwargs.b", "10,5O"),  # a mistyped number
+        ("n_episodes", "1,2x"),
+        ("direction", "0..1"),
+        (None, "1,natural"),
+    ],
+)
+def test_grid_values_that_are_not_numbers_are_rejected(key, text):
+    with pytest.raises(argparse.ArgumentTypeError, match=r"not a number|neither a number"):
+        parse_grid_values(text, key)
+
+
+def test_numeric_parameters_come_from_the_constructors():
+    names = numeric_parameters()
+    assert {"behaviour_std", "critic_ridge", "gamma", "step_rule_kwargs.a", "step_rule_kwargs.c"} <= names
+    assert {"step_rule_kwargs.momentum", "step_rule_kwargs.max_step_norm"} <= names
+    assert not {"direction", "step_rule", "n_episodes", "step_rule_kwargs.form"} & names
 
 
 def test_train_writes_models_monitors_curves_and_prints_the_summary(tmp_path, capsys):
     out = tmp_path / "train"
-    argv = ["train", "NDPG", "ToyMDP-v0", "--seeds", "2", *TINY, "--param", "step_rule_kwargs.b=30", "--out", str(out)]
+    argv = [
+        "train",
+        "NDPG",
+        "ToyMDP-v0",
+        "--seeds",
+        "2",
+        *TINY,
+        "--param",
+        "step_rule='decay'",
+        "--param",
+        "step_rule_kwargs.b=30",
+        "--out",
+        str(out),
+    ]
     assert main(argv) == 0
     printed = capsys.readouterr().out
 
@@ -64,7 +103,17 @@ def test_readme_quickstart(tmp_path, capsys):
 
 def test_sweep_with_a_failing_point_then_retry_and_plot(tmp_path, capsys):
     out = tmp_path / "sweep"
-    argv = ["sweep", "DPG", "ToyMDP-v0", "--grid", "behaviour_std=0.3,-1", "--grid", "step_rule_kwargs.b=10,50"]
+    argv = [
+        "sweep",
+        "DPG",
+        "ToyMDP-v0",
+        "--grid",
+        "behaviour_std=0.3,-1",
+        "--grid",
+        "step_rule_kwargs.b=10,50",
+        "--param",
+        "step_rule='decay'",
+    ]
     argv += ["--seeds", "1", *TINY, "--out", str(out)]
     assert main(argv) == 1  # some runs failed
     captured = capsys.readouterr()
@@ -102,6 +151,18 @@ def test_usage_errors(tmp_path, capsys):
     with pytest.raises(SystemExit):
         main(["train", "DPG", "Pendulum-v1", "--out", str(tmp_path)])
     assert "--timesteps is required" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as error:
+        main(["train", "DPG", "ToyMDP-v1", "--out", str(tmp_path)])
+    printed = capsys.readouterr().err
+    assert error.value.code == 2 and "Unknown env id 'ToyMDP-v1'; did you mean 'ToyMDP-v0'" in printed
+    assert "--timesteps is required" not in printed
+    with pytest.raises(SystemExit) as error:
+        main(["sweep", "DPG", "ToyMDP-v0", "--grid", "behaviour_std=0.1,O.2", "--out", str(tmp_path)])
+    assert error.value.code == 2 and "'O.2' is not a number, as behaviour_std needs" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        main(["train", "DPG", "ToyMDP-v0", "--param", "behaviour_std=high", "--out", str(tmp_path)])
+    assert "'high' is not a number" in capsys.readouterr().err
+    assert not any(tmp_path.iterdir())  # every error came before a run
     with pytest.raises(SystemExit):
         main(["plot", str(tmp_path / "missing")])
     with pytest.raises(SystemExit):
@@ -123,21 +184,54 @@ def test_reproduce_passes_its_options_and_rejects_unknown_figures(tmp_path, monk
     from sb3_dpg.experiments import figures
 
     calls = []
-    monkeypatch.setattr(figures, "reproduce", lambda figure, out_dir, **options: calls.append((figure, out_dir, options)))
+    failed = {"4-5": 0, "4-22": 2}
+
+    def fake_reproduce(figure, out_dir, **options):
+        calls.append((figure, out_dir, options))
+        return {"figure": figure, "failed": failed[figure]}
+
+    monkeypatch.setattr(figures, "reproduce", fake_reproduce)
     assert main(["reproduce", "4-5", "--out", str(tmp_path), "--seeds", "3", "--quick", "--force"]) == 0
     assert calls == [("4-5", tmp_path, {"seeds": 3, "workers": None, "quick": True, "force": True})]
+    assert main(["reproduce", "4-22", "--out", str(tmp_path)]) == 1  # runs failed: a non-zero exit
 
     with pytest.raises(SystemExit) as error:
         main(["reproduce", "9-99"])
     assert error.value.code == 2 and "Unknown figure '9-99'" in capsys.readouterr().err
-    assert len(calls) == 1
+    with pytest.raises(SystemExit):
+        main(["reproduce"])
+    assert "FIGURE to reproduce is required" in capsys.readouterr().err
+    assert len(calls) == 2
 
 
-@pytest.mark.parametrize("command", ["train", "sweep", "plot", "reproduce"])
+def test_reproduce_exits_with_one_when_runs_fail(tmp_path, monkeypatch, capsys):
+    # A recipe whose runs all raise: reproduce reports them and the command fails.
+    from sb3_dpg.experiments import figures
+
+    recipe = figures.get_recipe("4-2")
+    broken = figures.FigureRecipe(
+        "4-2", recipe.title, recipe.env_id, (figures.Curve("DPG", "DPG", {"behaviour_std": -1.0}),), 1, 2, 20, thesis="x"
+    )
+    monkeypatch.setattr(figures, "get_recipe", lambda figure: broken)
+    assert main(["reproduce", "4-2", "--out", str(tmp_path / "fig"), "--workers", "1", "--quick"]) == 1
+    captured = capsys.readouterr()
+    assert "FAILED: ValueError" in captured.out and "every run failed" in captured.err
+
+
+@pytest.mark.parametrize("command", ["train", "sweep", "plot", "reproduce", "tune", "zoo"])
 def test_help(command, capsys):
     with pytest.raises(SystemExit) as error:
         build_parser().parse_args([command, "--help"])
     assert error.value.code == 0 and f"sb3-dpg {command}" in capsys.readouterr().out
+
+
+def test_zoo_passes_the_rest_of_the_command_line_to_rl_zoo3(monkeypatch):
+    rl_zoo3_plugin = pytest.importorskip("sb3_dpg.experiments.rl_zoo3_plugin")
+    calls = []
+    monkeypatch.setattr(rl_zoo3_plugin, "main", calls.append)
+    argv = ["train", "--algo", "andpg", "--env", "GridWorldMDP-v0", "-f", "logs", "-params", "eval_freq:0"]
+    assert main(["zoo", *argv]) == 0
+    assert calls == [argv]
 
 
 def test_train_reads_a_shipped_zoo_file_with_a_policy_kwargs_string(tmp_path):

@@ -1,4 +1,4 @@
-"""Tests of the thesis MDPs in sb3_dpg_envs (Islam 2015, §3.2; SPEC §5)."""
+"""Tests of the thesis MDPs in sb3_dpg_envs (Islam 2015, §3.2)."""
 
 from __future__ import annotations
 

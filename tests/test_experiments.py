@@ -12,6 +12,7 @@ import pandas as pd
 import pytest
 
 from sb3_dpg import NDPG
+from sb3_dpg.experiments.configurations import FIGURE_4_22
 from sb3_dpg.experiments.plotting import (
     TOY_MDP_REFERENCE_LEVELS,
     bootstrap_ci,
@@ -22,6 +23,7 @@ from sb3_dpg.experiments.plotting import (
 from sb3_dpg.experiments.results import flatten_params, load_results
 from sb3_dpg.experiments.runner import RunSpec, default_total_timesteps, merge_params, resolve_algorithm, run
 from sb3_dpg.experiments.sweep import (
+    ProgressPrinter,
     expand_grid,
     failed_run_ids,
     failure_file,
@@ -81,7 +83,8 @@ def test_run_spec_rejects_bad_input():
 def test_resolve_algorithm_accepts_classes_and_figure_labels():
     assert resolve_algorithm("NDPG") == ("NDPG", {})
     assert resolve_algorithm("ndpg") == ("NDPG", {})
-    assert resolve_algorithm("DPG σ=0") == ("DPG", {"behaviour_std": 0.0})
+    assert resolve_algorithm("DPG σ=0") == ("DPG", FIGURE_4_22["DPG σ=0"][1])
+    assert resolve_algorithm("DPG σ=0")[1]["behaviour_std"] == 0.0
     algorithm, kwargs = resolve_algorithm("DPG momentum")
     merged = merge_params(kwargs, {"step_rule_kwargs": {"b": 10.0}})
     assert algorithm == "DPG" and merged["step_rule"] == "momentum"
@@ -97,6 +100,17 @@ def test_thesis_budgets():
     assert default_total_timesteps("ToyMDP-v0", {"n_episodes": 2}) == 200 * 40
     assert default_total_timesteps("ToyMDP-v0", {"n_steps": 10}) == 200 * 10
     assert default_total_timesteps("Pendulum-v1") is None
+    # Parallel envs: a trial is ⌈n_episodes / n_envs⌉ rounds of n_envs episodes.
+    assert default_total_timesteps("ToyMDP-v0", {}, n_envs=4) == 200 * 80
+    assert default_total_timesteps("ToyMDP-v0", {"n_episodes": 6}, n_envs=4) == 200 * 160
+    assert default_total_timesteps("ToyMDP-v0", {"n_steps": 10}, n_envs=3) == 200 * 30
+
+
+def test_a_run_on_several_envs_makes_the_thesis_trials():
+    spec = grid_specs("NDPG", "ToyMDP-v0", seeds=1, n_envs=4, params={"n_eval_episodes": 2})[0]
+    result = run(spec)
+    assert [row["trial"] for row in result.rows] == list(range(1, 201))
+    assert result.rows[-1]["timesteps"] == spec.total_timesteps == 200 * 80
 
 
 def test_run_matches_the_model_and_saves_model_and_monitor(tmp_path):
@@ -120,7 +134,7 @@ def test_run_matches_the_model_and_saves_model_and_monitor(tmp_path):
 
 def test_run_of_a_figure_label_applies_its_configuration():
     result = run(tiny_spec(algorithm="NDPG σ=0"))
-    direct = NDPG("ToyMDP-v0", seed=0, n_eval_episodes=2, behaviour_std=0.0).learn(100)
+    direct = NDPG("ToyMDP-v0", seed=0, n_eval_episodes=2, **FIGURE_4_22["NDPG σ=0"][1]).learn(100)
     assert result.final_return == direct.eval_history[-1]["discounted_return"]
 
 
@@ -151,6 +165,8 @@ def test_grid_specs_label_what_varies():
     assert [spec.config for spec in several] == ["DPG", "NDPG"]
     with pytest.raises(ValueError, match="total_timesteps is required"):
         grid_specs("DPG", "Pendulum-v1")
+    with pytest.raises(ValueError, match="Unknown env id 'GridWorld-v0'; did you mean 'GridWorldMDP-v0'"):
+        grid_specs("DPG", "GridWorld-v0")
 
 
 # ---------------------------------------------------------------------- sweeps
@@ -177,11 +193,19 @@ def test_sweep_writes_tidy_csvs_and_resumes_only_missing_runs(tmp_path):
     assert sorted(run_sweep(specs, tmp_path, n_workers=1, resume=False).executed) == sorted(ids)
 
 
-def test_a_failing_run_is_recorded_and_does_not_stop_the_others(tmp_path):
+def test_a_failing_run_is_recorded_and_does_not_stop_the_others(tmp_path, capsys):
     specs = grid_specs("DPG", "ToyMDP-v0", {"behaviour_std": [0.3, -1.0]}, seeds=2, **TINY)
     bad = [spec.run_id for spec in specs if spec.params["behaviour_std"] < 0]
-    result = run_sweep(specs, tmp_path, n_workers=1)
+    result = run_sweep(specs, tmp_path, n_workers=1, on_outcome=ProgressPrinter())
     assert sorted(result.failed) == sorted(bad) and len(result.completed) == 2
+    # One line per run: the final return of a finished one, the last line of a failed one's traceback.
+    lines = capsys.readouterr().out.splitlines()
+    for index, (line, outcome) in enumerate(zip(lines, result.outcomes, strict=True), 1):
+        assert line.startswith(f"[{index}/4] behaviour_std={outcome.spec.params['behaviour_std']} seed=")
+        if outcome.result is None:
+            assert "FAILED: ValueError: behaviour_std" in line
+        else:
+            assert f"final return {outcome.result.final_return:.3f} in " in line
     assert failed_run_ids(tmp_path) == sorted(bad)
     traceback_text = failure_file(tmp_path, bad[0]).read_text()
     assert "Traceback (most recent call last)" in traceback_text and "behaviour_std" in traceback_text

@@ -9,6 +9,7 @@ import pytest
 from gymnasium import spaces
 
 from sb3_dpg.common.features import (
+    FEATURE_MAPS,
     CallableFeatures,
     FeatureMap,
     LinearFeatures,
@@ -167,10 +168,33 @@ def test_make_feature_map_random_placement_uses_given_generator() -> None:
 
 def test_make_feature_map_errors() -> None:
     space = box([-1.0], [1.0])
-    with pytest.raises(ValueError, match="Unknown feature map 'fourier'"):
-        make_feature_map("fourier", space)
+    with pytest.raises(ValueError, match="Unknown feature map 'hexagonal'") as info:
+        make_feature_map("hexagonal", space)
+    assert all(repr(name) in str(info.value) for name in FEATURE_MAPS)  # the message lists the registered names
     with pytest.raises(ValueError, match="n_features"):
         make_feature_map(lambda s: s, space)
+    with pytest.raises(ValueError, match="Unknown feature map 3"):
+        make_feature_map(3, space)
+
+
+def test_registry_builds_the_thesis_rbf_map_unchanged() -> None:
+    # "rbf" by name is the RBFFeatures of the space's box with the default centre count, bit for bit.
+    space = box([-4.0, 0.0], [4.0, 1.0])
+    by_name = make_feature_map("rbf", space)
+    direct = RBFFeatures(space.low, space.high, n_centres=default_rbf_centres(2))
+    assert type(by_name) is RBFFeatures
+    for key, array in direct.arrays().items():
+        np.testing.assert_array_equal(by_name.arrays()[key], array)
+    observations = np.random.default_rng(0).uniform(space.low, space.high, size=(9, 2)).astype(np.float32)
+    np.testing.assert_array_equal(by_name(observations), direct(observations))
+
+
+def test_has_constant_of_the_basic_maps() -> None:
+    assert LinearFeatures(2).has_constant and not LinearFeatures(2, bias=False).has_constant
+    rbf = RBFFeatures(low=[0.0], high=[1.0], n_centres=3)
+    assert not rbf.has_constant and WithBias(rbf).has_constant
+    assert not CallableFeatures(lambda s: s, n_features=1).has_constant
+    assert CallableFeatures(lambda s: np.ones_like(s), n_features=1, has_constant=True).has_constant
 
 
 def test_unbounded_space_with_rbf_names_space_and_way_out() -> None:

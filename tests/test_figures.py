@@ -2,40 +2,47 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pandas as pd
 import pytest
 
+from sb3_dpg.common.planning import PROTOCOLS
 from sb3_dpg.experiments import configurations
 from sb3_dpg.experiments.cli import main
 from sb3_dpg.experiments.figures import (
-    PROTOCOLS,
     QUICK_SEEDS,
     QUICK_TRIALS,
     FigureRecipe,
     figure_ids,
+    figure_recipes,
     get_recipe,
     reproduce,
-    summarise,
+    update_results_markdown,
+    write_results_docs,
 )
+from sb3_dpg.experiments.plotting import curve_summary_table
 from sb3_dpg.experiments.results import load_results
 from sb3_dpg.experiments.runner import make_run_env, make_run_model
 
-# SPEC §7's figures (4-4, a single unaveraged run, is not among them).
-SPEC_FIGURES = {f"4-{n}" for n in (1, 2, 3, *range(5, 26))} - {"4-4"}
+RESULTS_MD = Path(__file__).resolve().parents[1] / "docs" / "RESULTS.md"
+
+# The averaged figures of the thesis's chapter 4 (Islam 2015; 4-4, a single unaveraged run, is not among them).
+THESIS_FIGURES = {f"4-{n}" for n in (1, 2, 3, *range(5, 26))} - {"4-4"}
 
 
-def test_every_spec_figure_has_a_recipe_and_the_cart_pole_one_runs_last():
+def test_every_thesis_figure_has_a_recipe_and_the_cart_pole_one_runs_last():
     ids = figure_ids()
-    assert set(ids) == SPEC_FIGURES and len(ids) == len(SPEC_FIGURES)
+    assert set(ids) == THESIS_FIGURES and len(ids) == len(THESIS_FIGURES)
     assert ids[-1] == "4-24"
 
 
-@pytest.mark.parametrize("figure", sorted(SPEC_FIGURES))
+@pytest.mark.parametrize("figure", sorted(THESIS_FIGURES))
 def test_recipe_builds_valid_specs_whose_models_construct(figure):
     recipe = get_recipe(figure)
     protocol = PROTOCOLS[recipe.env_id]
-    assert recipe.seeds == protocol["seeds"] and recipe.n_centres == protocol["n_centres"]
+    assert recipe.seeds == protocol.seeds and recipe.n_centres == protocol.n_centres
     specs = recipe.specs()
     assert len(specs) == len(recipe.curves) * recipe.seeds
     assert len({spec.run_id for spec in specs}) == len(specs)  # no two curves are the same runs
@@ -44,7 +51,7 @@ def test_recipe_builds_valid_specs_whose_models_construct(figure):
         env = make_run_env(spec)
         try:
             model = make_run_model(spec, env)
-            expected_features = protocol["n_centres"] ** env.observation_space.shape[0]
+            expected_features = protocol.n_centres ** env.observation_space.shape[0]
             assert model.policy.n_features == expected_features
             assert model._planned_trials(spec.total_timesteps) == recipe.trials
         finally:
@@ -132,5 +139,40 @@ def test_hex_run_ids_that_look_like_numbers_stay_distinct(tmp_path):
     for row in rows:
         pd.DataFrame([row]).to_csv(tmp_path / f"{row['run_id']}-{row['trial']}.csv", index=False)
     frames = [load_results(path) for path in sorted(tmp_path.glob("*.csv"))]
-    table = summarise(pd.concat(frames, ignore_index=True))
+    table = curve_summary_table(pd.concat(frames, ignore_index=True))
     assert table.loc[0, "n_seeds"] == 2 and table.loc[0, "mean"] == 2.0
+
+
+# ---------------------------------------------------------------------- the results page
+
+
+def test_the_results_page_has_the_recipes_prose():
+    # docs/RESULTS.md's titles, Thesis and Recipe note paragraphs come from the recipes.
+    assert write_results_docs(RESULTS_MD, check=True), "run: sb3-dpg reproduce --write-docs docs/RESULTS.md"
+
+
+def test_write_docs_rewrites_only_the_recipe_prose(tmp_path, capsys):
+    page = tmp_path / "RESULTS.md"
+    recipes = figure_recipes()
+    original = update_results_markdown(RESULTS_MD.read_text(encoding="utf-8"))
+    # A stale note, a note the recipe no longer has, a missing note and a changed title.
+    stale = original.replace(f"**Recipe note:** {recipes['4-7'].note}", "**Recipe note:** an old note.")
+    stale = stale.replace(f"**Recipe note:** {recipes['4-9'].note}\n\n", "")
+    stale = stale.replace(f"**Thesis:** {recipes['4-1'].thesis}", f"**Thesis:** {recipes['4-1'].thesis}\n\n**Recipe note:** x")
+    stale = stale.replace(f"— {recipes['4-22'].title}", "— an old title")
+    assert stale.count("\n") == original.count("\n") and stale != original
+    page.write_text(stale, encoding="utf-8")
+
+    assert main(["reproduce", "--check-docs", str(page)]) == 1
+    assert page.read_text(encoding="utf-8") == stale
+    assert main(["reproduce", "--write-docs", str(page)]) == 0
+    assert page.read_text(encoding="utf-8") == original
+    assert main(["reproduce", "--check-docs", str(page)]) == 0
+    assert "up to date" in capsys.readouterr().out
+
+
+def test_a_page_without_a_figure_section_is_refused(tmp_path):
+    text = RESULTS_MD.read_text(encoding="utf-8")
+    start = text.index("### Figure 4-8 ")
+    with pytest.raises(ValueError, match=r"no section .* for 4-8"):
+        update_results_markdown(text[:start] + text[text.index("### Figure 4-9 ") :])

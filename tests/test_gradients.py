@@ -1,5 +1,5 @@
 """
-The DPG and SPG gradient estimators against the true gradient (SPEC §3).
+The DPG and SPG gradient estimators against the true gradient (Islam 2015, §2.5, eq. 2.6-2.15).
 
 The problem is a one-step quadratic bandit: ``s ~ U[-1, 1]``, ``a ∈ [-1, 1]``,
 ``r = -(a - k s)²``, and the episode terminates after one step (so γ plays no role). With linear

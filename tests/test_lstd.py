@@ -1,4 +1,4 @@
-"""The LSTD-Q critic (Islam 2015, §2.6.2, eq. 2.16-2.20; SPEC §4)."""
+"""The LSTD-Q critic (Islam 2015, §2.6.2, eq. 2.16-2.20)."""
 
 from __future__ import annotations
 

@@ -206,9 +206,9 @@ INVALID_COMMON = [
     (dict(n_episodes=2.5), r"\bn_episodes\b"),
     (dict(n_steps=0), r"\bn_steps\b.*>= 1"),
     (dict(n_episodes=2, n_steps=10), r"either n_episodes or n_steps"),
-    (dict(step_rule_kwargs=dict(a=0.0)), r"\ba must be a positive"),
-    (dict(step_rule_kwargs=dict(a=-1.0)), r"\ba must be a positive"),
-    (dict(step_rule_kwargs=dict(b=-1.0)), r"\bb must be >= 0"),
+    (dict(step_rule="decay", step_rule_kwargs=dict(a=0.0)), r"\ba must be a positive"),
+    (dict(step_rule="decay", step_rule_kwargs=dict(a=-1.0)), r"\ba must be a positive"),
+    (dict(step_rule="decay", step_rule_kwargs=dict(b=-1.0)), r"\bb must be >= 0"),
     (dict(step_rule="constant", step_rule_kwargs=dict(learning_rate=0.0)), r"\blearning_rate must be a positive"),
     (dict(step_rule="constant", step_rule_kwargs=dict(learning_rate=-0.1)), r"\blearning_rate must be a positive"),
     (dict(step_rule="adaptive", step_rule_kwargs=dict(c=0.0)), r"\bc must be a positive"),
@@ -259,7 +259,7 @@ def faulty_model(field: str, value: float, **kwargs: Any) -> NDPG:
     """:return: an NDPG trained for the two clean trials before the faulty one"""
     env = vec_env(lambda: FaultyEnv(gym.make("ToyMDP-v0"), FAULT_STEP, field, value))
     # eval_freq=0: the evaluation env would be a copy of the faulty one.
-    model = NDPG(env, critic_forgetting=0.9, eval_freq=0, log_interval=1, seed=0, **kwargs)
+    model = NDPG(env, **{**NDPG.thesis_settings, **kwargs}, eval_freq=0, log_interval=1, seed=0)
     model.learn(2 * STEPS_PER_TRIAL)
     return model
 
@@ -381,7 +381,7 @@ def test_adaptive_step_at_zero_gradient_is_guarded_and_counted(algorithm: type[L
 def trained_model(step_rule: str, recursive: bool = False) -> NDPG:
     """:return: an NDPG after five trials, with evaluation and a forgetting critic"""
     model = NDPG(
-        "ToyMDP-v0", step_rule=step_rule, critic_forgetting=0.9, critic_recursive=recursive, n_eval_episodes=2, seed=3
+        "ToyMDP-v0", **{**NDPG.thesis_settings, "step_rule": step_rule}, critic_recursive=recursive, n_eval_episodes=2, seed=3
     )
     return model.learn(100)
 

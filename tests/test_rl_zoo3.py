@@ -4,10 +4,12 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import inspect
 import os
 import subprocess
 import sys
 import tempfile
+from collections.abc import Sequence
 from pathlib import Path
 from typing import IO
 
@@ -24,10 +26,12 @@ from rl_zoo3.utils import ALGOS
 
 from sb3_dpg import ALGORITHMS, NDPG
 from sb3_dpg.experiments import rl_zoo3_plugin, zoo
-from sb3_dpg.experiments.tuning import convert_params
+from sb3_dpg.experiments.tuning import STEP_RULE_PARAMS, convert_params
 
 ZOO_ALGORITHMS = tuple(name.lower() for name in ALGORITHMS)
 PLUGIN = [sys.executable, "-m", "sb3_dpg.experiments.rl_zoo3_plugin"]
+# ``sb3-dpg zoo`` is the same entry point behind the package's one command line.
+SB3_DPG_ZOO = [sys.executable, "-m", "sb3_dpg.experiments.cli", "zoo"]
 
 
 @pytest.fixture(autouse=True)
@@ -45,11 +49,11 @@ class PluginRun:
     stderr: IO[str]
 
 
-def start_plugin(*arguments: str, cwd: Path) -> PluginRun:
-    """Start the plugin's entry point in a fresh interpreter, as a user would."""
+def start_plugin(*arguments: str, cwd: Path, command: Sequence[str] = tuple(PLUGIN)) -> PluginRun:
+    """Start the plugin's entry point (or ``command``) in a fresh interpreter, as a user would."""
     env = {**os.environ, "OMP_NUM_THREADS": "1"}
     stdout, stderr = tempfile.TemporaryFile("w+"), tempfile.TemporaryFile("w+")
-    process = subprocess.Popen([*PLUGIN, *arguments], cwd=cwd, env=env, stdout=stdout, stderr=stderr, text=True)
+    process = subprocess.Popen([*command, *arguments], cwd=cwd, env=env, stdout=stdout, stderr=stderr, text=True)
     return PluginRun(process, stdout, stderr)
 
 
@@ -131,8 +135,9 @@ def test_main_passes_the_shipped_conf_file_unless_given(monkeypatch: pytest.Monk
 @pytest.fixture(scope="module")
 def zoo_runs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
     """
-    A short rl-zoo training run of NDPG on the Toy MDP (10 trials) and a 2-trial ``-optimize``
-    run in a journal file, started together to use both cores.
+    A short rl-zoo training run of NDPG on the Toy MDP (10 trials, through ``sb3-dpg zoo``) and a
+    2-trial ``-optimize`` run in a journal file (through the plugin module), started together to use
+    both cores.
     """
     train_folder = tmp_path_factory.mktemp("zoo_train")
     optimize_folder = tmp_path_factory.mktemp("zoo_optimize")
@@ -140,7 +145,7 @@ def zoo_runs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
     train = start_plugin(
         "train", "--algo", "ndpg", "--env", "ToyMDP-v0", "--n-timesteps", "200", "-f", str(train_folder),
         "--seed", "0", "--eval-freq", "100", "--eval-episodes", "2", "--verbose", "0",
-        cwd=train_folder,
+        cwd=train_folder, command=SB3_DPG_ZOO,
     )  # fmt: skip
     optimize = start_plugin(
         "train", "--algo", "ndpg", "--env", "ToyMDP-v0", "--n-timesteps", "100", "-f", str(optimize_folder),
@@ -194,4 +199,5 @@ def test_rl_zoo_optimize_shares_a_journal_study(zoo_runs: dict[str, Path]) -> No
     manager = ExperimentManager(argparse.Namespace(), "ndpg", "ToyMDP-v0", str(folder), verbose=0)
     loaded = manager.load_trial(str(storage), "ndpg-toy", trial_id=1)
     assert loaded == convert_params(study.trials[1].params)
-    assert loaded["step_rule"] == "decay" and set(loaded["step_rule_kwargs"]) == {"a", "b"}
+    step_rule = inspect.signature(NDPG).parameters["step_rule"].default  # the rule the study tunes
+    assert loaded["step_rule"] == step_rule and set(loaded["step_rule_kwargs"]) == set(STEP_RULE_PARAMS[step_rule])

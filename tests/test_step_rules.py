@@ -1,4 +1,4 @@
-"""Step rules: schedules, adaptive steps, momentum, the guard (Islam 2015, §2.9-2.13, §4.8; SPEC §6)."""
+"""Step rules: schedules, adaptive steps, momentum, the guard (Islam 2015, §2.9-2.13, §4.8)."""
 
 from __future__ import annotations
 

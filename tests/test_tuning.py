@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import inspect
 import os
 import subprocess
 import sys
@@ -17,6 +18,7 @@ from optuna.trial import TrialState  # noqa: E402
 
 from sb3_dpg import ALGORITHMS  # noqa: E402
 from sb3_dpg.experiments import tuning, zoo  # noqa: E402
+from sb3_dpg.experiments.cli import main  # noqa: E402
 
 ZOO_ALGORITHMS = tuple(name.lower() for name in ALGORITHMS)
 # A tiny Toy MDP budget: 5 trials of one 20-step episode, 2 evaluation episodes each.
@@ -32,7 +34,7 @@ def test_sampled_hyperparams_build_a_working_model(algorithm: str) -> None:
     trial = ask()
     kwargs = tuning.sample_hyperparams(trial, algorithm)
     assert kwargs == tuning.convert_params(trial.params)
-    default_rule = "adaptive" if algorithm.startswith("a") else "decay"
+    default_rule = inspect.signature(ALGORITHMS[algorithm.upper()]).parameters["step_rule"].default
     assert kwargs["step_rule"] == default_rule
     assert set(kwargs["step_rule_kwargs"]) == set(tuning.STEP_RULE_PARAMS[default_rule])
     exploration = "policy_std" if "spg" in algorithm else "behaviour_std"
@@ -57,7 +59,7 @@ def test_every_step_rule_has_a_sampler(step_rule: str) -> None:
 def test_sampled_ranges_follow_the_thesis_grids() -> None:
     study = optuna.create_study(sampler=optuna.samplers.RandomSampler(seed=0))
     for _ in range(200):
-        params = tuning.sample_params(study.ask(), "dpg")
+        params = tuning.sample_params(study.ask(), "dpg", step_rule="decay")
         assert 0.1 <= params["a"] <= 200 and 10 <= params["b"] <= 1000
         assert 0.05 <= params["behaviour_std"] <= 1.0  # σ = 0 cannot learn, so it is not searched
     params = tuning.sample_params(ask(), "anspg")  # a study tunes one step rule: a fresh one
@@ -120,6 +122,20 @@ def test_the_pruner_stops_poor_trials_early() -> None:
     with pytest.raises(optuna.TrialPruned):
         tuning.objective(trial, "dpg", "ToyMDP-v0", n_timesteps=200, seed=0, hyperparams_overrides={"n_eval_episodes": 2})
     assert list(study.trials[0].intermediate_values) == [1]  # stopped at the first report, after learning trial 1
+
+
+def test_the_tune_command_runs_and_reports_a_study(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    storage = tmp_path / "study.log"
+    argv = ["--algo", "dpg", "--env", "ToyMDP-v0", "--study-name", "cli", "--storage", str(storage), "--n-trials", "2"]
+    argv += ["-n", "100", "--sampler", "random", "--pruner", "none", "--seed", "3", "-params", "n_eval_episodes:2"]
+    assert main(["tune", *argv]) == 0
+    printed = capsys.readouterr().out
+    study = optuna.load_study(study_name="cli", storage=tuning.make_storage(str(storage)))
+    assert len(study.trials) == 2 and "Study 'cli': 2 complete trials of 2" in printed
+    assert f"Best score {study.best_value:.4f}" in printed
+    with pytest.raises(SystemExit) as error:  # the same study for another env is refused as a usage error
+        main(["tune", *[("GridWorldMDP-v0" if arg == "ToyMDP-v0" else arg) for arg in argv]])
+    assert error.value.code == 2 and "another --study-name" in capsys.readouterr().err
 
 
 def test_two_worker_processes_finish_one_shared_study(tmp_path: Path) -> None:

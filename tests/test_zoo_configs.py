@@ -167,14 +167,44 @@ def test_hyperparams_to_config_matches_rl_zoo_preprocessing() -> None:
 def test_bad_entries_fail_with_the_reason() -> None:
     with pytest.raises(ValueError, match="ExperimentManager"):
         zoo.hyperparams_to_config("dpg", "ToyMDP-v0", {"n_timesteps": 10, "normalize": True})
+    without_budget = zoo.hyperparams_to_config("dpg", "ToyMDP-v0", {"policy": "LinearPolicy"})
+    assert without_budget.n_timesteps is None and without_budget.budget(40) == 40
     with pytest.raises(ValueError, match="no n_timesteps"):
-        zoo.hyperparams_to_config("dpg", "ToyMDP-v0", {"policy": "LinearPolicy"})
+        without_budget.budget()
     with pytest.raises(NameError):  # policy_kwargs strings see no builtins
         zoo.hyperparams_to_config("dpg", "ToyMDP-v0", {"n_timesteps": 10, "policy_kwargs": "__import__('os')"})
     with pytest.raises(ValueError, match="Unknown algorithm"):
         zoo.load_config("ddpg", "ToyMDP-v0")
     with pytest.raises(KeyError, match="covers"):
         zoo.load_config("dpg", "CartPole-v1")
+
+
+def test_load_config_reads_a_users_file_in_either_layout(tmp_path: Path) -> None:
+    zoo_layout = tmp_path / "zoo.yml"
+    zoo_layout.write_text(
+        "ToyMDP-v0:\n  n_timesteps: 60\n  behaviour_std: 0.2\n  policy_kwargs: 'dict(init_scale=0.1)'\n"
+        "default:\n  n_timesteps: 1e3\n  n_envs: 2\n"
+    )
+    config = zoo.load_config("dpg", "ToyMDP-v0", path=zoo_layout)
+    assert (config.n_timesteps, config.model_kwargs) == (60, {"behaviour_std": 0.2, "policy_kwargs": {"init_scale": 0.1}})
+    fallback = zoo.load_config("dpg", "GridWorldMDP-v0", path=zoo_layout)
+    assert (fallback.n_timesteps, fallback.n_envs, fallback.model_kwargs) == (1000, 2, {})
+
+    plain = tmp_path / "plain.yml"
+    plain.write_text("behaviour_std: 0.3\nstep_rule: decay\nstep_rule_kwargs: {a: 2, b: 50}\n")
+    config = zoo.load_config("ndpg", "CartPoleMDP-v0", path=plain, n_timesteps=100)
+    assert config.n_timesteps == 100 and config.model_kwargs["step_rule_kwargs"] == {"a": 2, "b": 50}
+    model = zoo.train("ndpg", "ToyMDP-v0", path=plain, n_timesteps=40, seed=0)
+    assert model.n_trials == 2 and model.behaviour_std == 0.3
+
+    only_toy = tmp_path / "toy.yml"
+    only_toy.write_text("ToyMDP-v0:\n  n_timesteps: 60\n")
+    with pytest.raises(KeyError, match="covers \\['ToyMDP-v0'\\]"):
+        zoo.load_config("dpg", "GridWorldMDP-v0", path=only_toy)
+    not_a_mapping = tmp_path / "list.yml"
+    not_a_mapping.write_text("- 1\n- 2\n")
+    with pytest.raises(ValueError, match="must hold a mapping"):
+        zoo.load_config("dpg", "ToyMDP-v0", path=not_a_mapping)
 
 
 def test_configs_ship_in_the_wheel_and_load_from_it(tmp_path: Path) -> None:

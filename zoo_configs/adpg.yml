@@ -16,8 +16,11 @@ ToyMDP-v0:
   n_steps: null
   gamma: 0.99
   behaviour_std: 0.4
+  behaviour_std_kwargs: null
   critic_ridge: 0.03
   critic_forgetting: 0.9
+  critic_window: 1
+  critic_reward_centering: false
   critic_recursive: false
   eval_freq: 1
   n_eval_episodes: 10
@@ -38,8 +41,11 @@ ToyMDPNoBlobs-v0:
   n_steps: null
   gamma: 0.99
   behaviour_std: 0.4
+  behaviour_std_kwargs: null
   critic_ridge: 0.03
   critic_forgetting: 0.9
+  critic_window: 1
+  critic_reward_centering: false
   critic_recursive: false
   eval_freq: 1
   n_eval_episodes: 10
@@ -60,8 +66,11 @@ GridWorldMDP-v0:
   n_steps: null
   gamma: 0.99
   behaviour_std: 0.4
+  behaviour_std_kwargs: null
   critic_ridge: 0.03
   critic_forgetting: 0.9
+  critic_window: 1
+  critic_reward_centering: false
   critic_recursive: false
   eval_freq: 1
   n_eval_episodes: 10
@@ -83,8 +92,11 @@ CartPoleMDP-v0:
   n_steps: null
   gamma: 0.99
   behaviour_std: 0.4
+  behaviour_std_kwargs: null
   critic_ridge: 0.03
   critic_forgetting: 0.9
+  critic_window: 1
+  critic_reward_centering: false
   critic_recursive: false
   eval_freq: 1
   n_eval_episodes: 10
@@ -109,8 +121,11 @@ Pendulum-v1:
   n_steps: null
   gamma: 0.99
   behaviour_std: 0.4
+  behaviour_std_kwargs: null
   critic_ridge: 0.03
   critic_forgetting: 0.9
+  critic_window: 1
+  critic_reward_centering: false
   critic_recursive: false
   eval_freq: 10
   n_eval_episodes: 5
@@ -134,8 +149,11 @@ MountainCarContinuous-v0:
   n_steps: null
   gamma: 0.99
   behaviour_std: 1.0
+  behaviour_std_kwargs: null
   critic_ridge: 0.03
   critic_forgetting: 0.9
+  critic_window: 1
+  critic_reward_centering: false
   critic_recursive: false
   eval_freq: 10
   n_eval_episodes: 5

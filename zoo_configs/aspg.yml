@@ -16,10 +16,13 @@ ToyMDP-v0:
   n_steps: null
   gamma: 0.99
   behaviour_std: null  # on-policy: sample from π itself
+  behaviour_std_kwargs: null
   policy_std: 0.5
   max_importance_weight: 10.0
   critic_ridge: 0.03
   critic_forgetting: 0.9
+  critic_window: 1
+  critic_reward_centering: false
   critic_recursive: false
   eval_freq: 1
   n_eval_episodes: 10
@@ -40,10 +43,13 @@ ToyMDPNoBlobs-v0:
   n_steps: null
   gamma: 0.99
   behaviour_std: null  # on-policy: sample from π itself
+  behaviour_std_kwargs: null
   policy_std: 0.5
   max_importance_weight: 10.0
   critic_ridge: 0.03
   critic_forgetting: 0.9
+  critic_window: 1
+  critic_reward_centering: false
   critic_recursive: false
   eval_freq: 1
   n_eval_episodes: 10
@@ -64,10 +70,13 @@ GridWorldMDP-v0:
   n_steps: null
   gamma: 0.99
   behaviour_std: null  # on-policy: sample from π itself
+  behaviour_std_kwargs: null
   policy_std: 0.5
   max_importance_weight: 10.0
   critic_ridge: 0.03
   critic_forgetting: 0.9
+  critic_window: 1
+  critic_reward_centering: false
   critic_recursive: false
   eval_freq: 1
   n_eval_episodes: 10
@@ -89,10 +98,13 @@ CartPoleMDP-v0:
   n_steps: null
   gamma: 0.99
   behaviour_std: null  # on-policy: sample from π itself
+  behaviour_std_kwargs: null
   policy_std: 0.5
   max_importance_weight: 10.0
   critic_ridge: 0.03
   critic_forgetting: 0.9
+  critic_window: 1
+  critic_reward_centering: false
   critic_recursive: false
   eval_freq: 1
   n_eval_episodes: 10
@@ -117,10 +129,13 @@ Pendulum-v1:
   n_steps: null
   gamma: 0.99
   behaviour_std: null  # on-policy: sample from π itself
+  behaviour_std_kwargs: null
   policy_std: 0.5
   max_importance_weight: 10.0
   critic_ridge: 0.03
   critic_forgetting: 0.9
+  critic_window: 1
+  critic_reward_centering: false
   critic_recursive: false
   eval_freq: 10
   n_eval_episodes: 5
@@ -144,10 +159,13 @@ MountainCarContinuous-v0:
   n_steps: null
   gamma: 0.99
   behaviour_std: null  # on-policy: sample from π itself
+  behaviour_std_kwargs: null
   policy_std: 1.0
   max_importance_weight: 10.0
   critic_ridge: 0.03
   critic_forgetting: 0.9
+  critic_window: 1
+  critic_reward_centering: false
   critic_recursive: false
   eval_freq: 10
   n_eval_episodes: 5

@@ -1,146 +1,153 @@
 # RL Baselines3 Zoo hyperparameters of sb3-dpg's NDPG (sb3_dpg.NDPG), one entry per env id.
-# Every constructor argument is spelled out: the algorithm's defaults unless a comment says otherwise.
-# Train with:  python -m sb3_dpg.experiments.rl_zoo3_plugin train --algo ndpg --env <env id> -f logs
-# (the plugin registers the algorithms in rl_zoo3 and passes this file as --conf-file).
-# Budgets are environment steps: learning trials × episodes per trial × horizon.
+# Every constructor argument is spelled out. The learning rule is the same for every env -- the class's
+# defaults: the trust-region step in action space, a critic refitted on the last 10 trials with centred
+# rewards, exploration annealed from σ = 0.4 to 0.1; only the features and the budgets differ.
+# Train with:  sb3-dpg zoo train --algo ndpg --env <env id> -f logs
 
-# Thesis §3.2.1 / §3.4: 200 trials × 1 episode × H = 20 steps, 20 RBF centres; defaults tuned on Toy.
 ToyMDP-v0:
   n_timesteps: 4000
-  policy: 'LinearPolicy'
+  policy: LinearPolicy
   n_envs: 1
-  step_rule: decay
-  step_rule_kwargs: {a: 0.5, b: 20.0}
+  step_rule: trust_region
+  step_rule_kwargs: {}
   direction: natural
   n_episodes: 1
   n_steps: null
   gamma: 0.99
-  behaviour_std: 0.4
+  behaviour_std: anneal
   critic_ridge: 0.03
-  critic_forgetting: 0.9
+  critic_forgetting: 0.0
   critic_recursive: false
   eval_freq: 1
   n_eval_episodes: 10
   on_nonfinite: raise
   log_interval: 10
   stats_window_size: 100
-  policy_kwargs: "dict(features='rbf', features_kwargs=dict(n_centres=20), init_scale=0.0)"
+  policy_kwargs: dict(features='rbf', features_kwargs=dict(n_centres=20), init_scale=0.0)
+  critic_window: 10
+  critic_reward_centering: true
+  behaviour_std_kwargs: null
 
-# The Toy MDP without the local blobs: same protocol as ToyMDP-v0.
 ToyMDPNoBlobs-v0:
   n_timesteps: 4000
-  policy: 'LinearPolicy'
+  policy: LinearPolicy
   n_envs: 1
-  step_rule: decay
-  step_rule_kwargs: {a: 0.5, b: 20.0}
+  step_rule: trust_region
+  step_rule_kwargs: {}
   direction: natural
   n_episodes: 1
   n_steps: null
   gamma: 0.99
-  behaviour_std: 0.4
+  behaviour_std: anneal
   critic_ridge: 0.03
-  critic_forgetting: 0.9
+  critic_forgetting: 0.0
   critic_recursive: false
   eval_freq: 1
   n_eval_episodes: 10
   on_nonfinite: raise
   log_interval: 10
   stats_window_size: 100
-  policy_kwargs: "dict(features='rbf', features_kwargs=dict(n_centres=20), init_scale=0.0)"
+  policy_kwargs: dict(features='rbf', features_kwargs=dict(n_centres=20), init_scale=0.0)
+  critic_window: 10
+  critic_reward_centering: true
+  behaviour_std_kwargs: null
 
-# Thesis §3.2.2 / §3.4: 500 trials × 1 episode × H = 50 steps, 25 RBF centres (5 × 5).
-# Not the default a/(t+b) = 0.5/(t+20): it climbs (max 23-28) and falls back (last fifth 17.1-19.0, seeds 0, 1);
-# 1/(t+100) starts smaller and decays slower and holds on (last fifth of the curve 21.1-22.3).
 GridWorldMDP-v0:
   n_timesteps: 25000
-  policy: 'LinearPolicy'
+  policy: LinearPolicy
   n_envs: 1
-  step_rule: decay
-  step_rule_kwargs: {a: 1.0, b: 100.0}
+  step_rule: trust_region
+  step_rule_kwargs: {}
   direction: natural
   n_episodes: 1
   n_steps: null
   gamma: 0.99
-  behaviour_std: 0.4
+  behaviour_std: anneal
   critic_ridge: 0.03
-  critic_forgetting: 0.9
+  critic_forgetting: 0.0
   critic_recursive: false
   eval_freq: 1
   n_eval_episodes: 10
   on_nonfinite: raise
   log_interval: 10
   stats_window_size: 100
-  policy_kwargs: "dict(features='rbf', features_kwargs=dict(n_centres=5), init_scale=0.0)"
+  policy_kwargs: dict(features='rbf', features_kwargs=dict(n_centres=5), init_scale=0.0)
+  critic_window: 10
+  critic_reward_centering: true
+  behaviour_std_kwargs: null
 
-# Thesis §3.4: 1800 trials × 1 episode × H = 100 steps, 100 RBF centres (10 × 10 over (θ, θ̇)).
-# Step 2/(t + 20) instead of the default 0.5/(t + 20): seeds 0-2 reach 51.9, 52.3, 52.6 by trial 1800
-# (the thesis's optimum is about 52); the default reaches 44.8, 45.4, 51.4.
 CartPoleMDP-v0:
   n_timesteps: 180000
-  policy: 'LinearPolicy'
+  policy: LinearPolicy
   n_envs: 1
-  step_rule: decay
-  step_rule_kwargs: {a: 2.0, b: 20.0}
+  step_rule: trust_region
+  step_rule_kwargs: {}
   direction: natural
   n_episodes: 1
   n_steps: null
   gamma: 0.99
-  behaviour_std: 0.4
+  behaviour_std: anneal
   critic_ridge: 0.03
-  critic_forgetting: 0.9
+  critic_forgetting: 0.0
   critic_recursive: false
   eval_freq: 1
   n_eval_episodes: 10
   on_nonfinite: raise
   log_interval: 10
   stats_window_size: 100
-  policy_kwargs: "dict(features='rbf', features_kwargs=dict(n_centres=10), init_scale=0.0)"
+  policy_kwargs: dict(features='rbf', features_kwargs=dict(n_centres=10), init_scale=0.0)
+  critic_window: 10
+  critic_reward_centering: true
+  behaviour_std_kwargs: null
 
-# Gymnasium's Pendulum-v1 (H = 200): 500 trials; 27 RBF centres (3 per dimension of (cos θ, sin θ, θ̇));
-# evaluated every 10 trials on 5 episodes so that evaluation does not dominate the run.
+# The angle is read from (cos θ, sin θ): an 11 × 11 RBF grid over (θ, θ̇) with wrapped distance.
 Pendulum-v1:
   n_timesteps: 100000
-  policy: 'LinearPolicy'
+  policy: LinearPolicy
   n_envs: 1
-  step_rule: decay
-  step_rule_kwargs: {a: 0.5, b: 20.0}
+  step_rule: trust_region
+  step_rule_kwargs: {}
   direction: natural
   n_episodes: 1
   n_steps: null
   gamma: 0.99
-  behaviour_std: 0.4
+  behaviour_std: anneal
   critic_ridge: 0.03
-  critic_forgetting: 0.9
+  critic_forgetting: 0.0
   critic_recursive: false
   eval_freq: 10
   n_eval_episodes: 5
   on_nonfinite: raise
   log_interval: 10
   stats_window_size: 100
-  policy_kwargs: "dict(features='rbf', features_kwargs=dict(n_centres=3), init_scale=0.0)"
+  policy_kwargs: dict(features='rbf', features_kwargs=dict(angle_pairs=[(0, 1)], n_centres=[11,
+    11]), init_scale=0.0)
+  critic_window: 10
+  critic_reward_centering: true
+  behaviour_std_kwargs: null
 
-# Gymnasium's MountainCarContinuous-v0 (H = 999, shorter once the car reaches the flag): 50 trials while
-# the car fails, more once it succeeds; 25 RBF centres (5 × 5); evaluated every 10 trials on 5 episodes.
-# Exploration is the hard part: σ = 1.0 (half the action range) instead of the default, since the
-# action penalty alone pulls the policy to a = 0 until an episode happens to reach the flag.
-# Natural a/(t+b) with a = 100 and a step cap of 0.5, for the same reason (the default a = 0.5 stays at zero).
+# The one per-env exploration setting: correlated noise (ρ = 0.95), so the car swings out of the valley.
 MountainCarContinuous-v0:
   n_timesteps: 50000
-  policy: 'LinearPolicy'
+  policy: LinearPolicy
   n_envs: 1
-  step_rule: decay
-  step_rule_kwargs: {a: 100.0, b: 50.0, max_step_norm: 0.5}
+  step_rule: trust_region
+  step_rule_kwargs: {}
   direction: natural
   n_episodes: 1
   n_steps: null
   gamma: 0.99
-  behaviour_std: 1.0
+  behaviour_std: anneal
   critic_ridge: 0.03
-  critic_forgetting: 0.9
+  critic_forgetting: 0.0
   critic_recursive: false
   eval_freq: 10
   n_eval_episodes: 5
   on_nonfinite: raise
   log_interval: 10
   stats_window_size: 100
-  policy_kwargs: "dict(features='rbf', features_kwargs=dict(n_centres=5), init_scale=0.0)"
+  policy_kwargs: dict(features='rbf', features_kwargs=dict(n_centres=5), init_scale=0.0)
+  critic_window: 10
+  critic_reward_centering: true
+  behaviour_std_kwargs:
+    correlation: 0.95

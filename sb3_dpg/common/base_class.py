@@ -21,7 +21,7 @@ from gymnasium import spaces
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback, ConvertCallback
 from stable_baselines3.common.policies import BasePolicy
-from stable_baselines3.common.save_util import open_path
+from stable_baselines3.common.save_util import load_from_zip_file, open_path
 from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback
 from stable_baselines3.common.utils import safe_mean
 from stable_baselines3.common.vec_env import DummyVecEnv
@@ -112,6 +112,25 @@ def check_model_file(path: str | pathlib.Path | io.BufferedIOBase) -> None:
             f"{name} is not a valid sb3-dpg (Stable-Baselines3) model file: {reason}. "
             "Load a file written by model.save(); it may be truncated or damaged."
         )
+
+
+def _legacy_attributes(path: str | pathlib.Path | io.BufferedIOBase) -> dict[str, Any]:
+    """
+    :return: the values a model file written before the critic window, reward centring and exploration
+        rules existed implies for them (SB3 would otherwise keep the constructor's current defaults)
+    """
+    position = path.tell() if isinstance(path, io.BufferedIOBase) else None
+    data, _, _ = load_from_zip_file(path, device="cpu", load_data=True, print_system_info=False)
+    if position is not None:
+        path.seek(position)  # type: ignore[union-attr]
+    data = data or {}
+    legacy: dict[str, Any] = {}
+    if "critic_window" not in data:
+        legacy.update(critic_window=1, critic_reward_centering=False)
+    if "exploration" not in data:
+        behaviour_std = data.get("behaviour_std")
+        legacy.update(exploration=None if behaviour_std is None else make_exploration(behaviour_std), behaviour_std_kwargs=None)
+    return legacy
 
 
 class LinearPolicyGradient(BaseAlgorithm):
@@ -256,8 +275,9 @@ class LinearPolicyGradient(BaseAlgorithm):
             raise ValueError(f"critic_window must be an integer >= 1 (trials of data the critic fits), got {critic_window!r}")
         if critic_window > 1 and critic_forgetting > 0:
             raise ValueError(
-                f"critic_window={critic_window} refits the last trials' data for the current θ: pass critic_forgetting=0 "
-                "(forgetting carries statistics formed with the old θ, and would count that data twice)"
+                f"critic_window={critic_window} refits the last trials' data for the current θ, and critic_forgetting="
+                f"{critic_forgetting} would count that data twice: pass critic_window=1 to carry the statistics with "
+                "forgetting (the thesis's critic), or critic_forgetting=0 to keep the window"
             )
         self.critic_window = int(critic_window)
         self.critic_reward_centering = bool(critic_reward_centering)
@@ -354,7 +374,9 @@ class LinearPolicyGradient(BaseAlgorithm):
         self._last_phi: np.ndarray | None = None  # φ(_last_phi_of), reused while that is still _last_obs
         self._last_phi_of: Any = None
         self._pending_diagnostics: tuple[StepUpdate, CriticFit, int] | None = None
-        self._critic_batches: collections.deque[tuple[TrialBatch, float]] = collections.deque(maxlen=self.critic_window)
+        # The critic's window of recent trials is saved with the model, so a loaded model refits the same data.
+        kept = self.__dict__.get("_critic_batches", ())
+        self._critic_batches: collections.deque[tuple[TrialBatch, float]] = collections.deque(kept, maxlen=self.critic_window)
         self._evaluator: GreedyEvaluator | None = None
         self._warned_no_eval = False
 
@@ -371,7 +393,7 @@ class LinearPolicyGradient(BaseAlgorithm):
         self._eval_rng = np.random.default_rng(evaluation)
 
     def _excluded_save_params(self) -> list[str]:
-        transient = ["eval_env", "_trial_buffer", "_critic_batches", "_last_phi", "_last_phi_of"]
+        transient = ["eval_env", "_trial_buffer", "_last_phi", "_last_phi_of"]
         transient += ["_pending_diagnostics", "_evaluator"]
         return [*super()._excluded_save_params(), *transient]
 
@@ -391,7 +413,7 @@ class LinearPolicyGradient(BaseAlgorithm):
         :return: the loaded model
         """
         check_model_file(path)
-        return super().load(path, env=env, **kwargs)
+        return super().load(path, env=env, **{**_legacy_attributes(path), **kwargs})
 
     @property
     def behaviour_scale(self) -> float:

@@ -14,7 +14,7 @@ from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.type_aliases import PyTorchObs
 from stable_baselines3.common.utils import is_vectorized_observation
 
-from sb3_dpg.common.features import FeatureMap, LinearFeatures, WithBias, check_observation_space, make_feature_map
+from sb3_dpg.common.features import FeatureMap, WithBias, check_observation_space, make_feature_map
 from sb3_dpg.common.lstd import CriticFit, LSTDQCritic
 
 
@@ -95,7 +95,7 @@ class LinearPolicy(BasePolicy):
             self.value_map: FeatureMap = make_feature_map(
                 value_features, observation_space, rng, **(value_features_kwargs or {})
             )
-        elif isinstance(self.feature_map, LinearFeatures) and self.feature_map.bias:
+        elif self.feature_map.has_constant:
             self.value_map = self.feature_map  # already has its constant: a second one would make A singular
         else:
             self.value_map = WithBias(self.feature_map)

@@ -97,8 +97,27 @@ class ADPG(DPG):
 
     thesis_settings: ClassVar[dict[str, Any]] = {"step_rule": "adaptive", "behaviour_std": 0.4, **THESIS_CRITIC}
 
-    def __init__(self, policy: Any = "LinearPolicy", env: Any = None, step_rule: Any = "adaptive", **kwargs: Any) -> None:
-        super().__init__(policy, env, step_rule=step_rule, **{**_ADAPTIVE_DEFAULTS, **kwargs})
+    def __init__(
+        self,
+        policy: Any = "LinearPolicy",
+        env: Any = None,
+        step_rule: Any = "adaptive",
+        behaviour_std: Any = 0.4,
+        critic_window: int = 1,
+        critic_forgetting: float = 0.9,
+        critic_reward_centering: bool = False,
+        **kwargs: Any,
+    ) -> None:
+        super().__init__(
+            policy,
+            env,
+            step_rule=step_rule,
+            behaviour_std=behaviour_std,
+            critic_window=critic_window,
+            critic_forgetting=critic_forgetting,
+            critic_reward_centering=critic_reward_centering,
+            **kwargs,
+        )
 
 
 class ANDPG(DPG):
@@ -115,6 +134,20 @@ class ANDPG(DPG):
         env: Any = None,
         step_rule: Any = "adaptive",
         direction: str = "natural",
+        behaviour_std: Any = 0.4,
+        critic_window: int = 1,
+        critic_forgetting: float = 0.9,
+        critic_reward_centering: bool = False,
         **kwargs: Any,
     ) -> None:
-        super().__init__(policy, env, step_rule=step_rule, direction=direction, **{**_ADAPTIVE_DEFAULTS, **kwargs})
+        super().__init__(
+            policy,
+            env,
+            step_rule=step_rule,
+            direction=direction,
+            behaviour_std=behaviour_std,
+            critic_window=critic_window,
+            critic_forgetting=critic_forgetting,
+            critic_reward_centering=critic_reward_centering,
+            **kwargs,
+        )

@@ -1,41 +1,55 @@
 """
-The ``sb3-dpg`` command line: ``train``, ``sweep``, ``plot`` and ``reproduce``.
+The ``sb3-dpg`` command line: ``train``, ``sweep``, ``plot`` and ``reproduce`` run and show
+experiments, ``tune`` runs an Optuna study in shared storage (the ``tune`` extra) and ``zoo`` runs
+RL Baselines3 Zoo's scripts with the sb3-dpg algorithms registered (the ``zoo`` extra).
 
 Example (the README's quickstart)::
 
     sb3-dpg train NDPG ToyMDP-v0 --seeds 5 --out results/quickstart
+
+``python -m sb3_dpg.experiments.tuning ...`` is ``sb3-dpg tune ...``, and
+``python -m sb3_dpg.experiments.rl_zoo3_plugin ...`` (or ``sb3-dpg-zoo ...``) is ``sb3-dpg zoo ...``.
 """
 
 from __future__ import annotations
 
 import argparse
 import ast
+import functools
+import inspect
 import re
 import sys
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from sb3_dpg.experiments.results import FAILURES_DIR
-from sb3_dpg.experiments.runner import THESIS_TRIALS, canonical_name, merge_params
-from sb3_dpg.experiments.sweep import RunOutcome, SweepResult, grid_specs, run_sweep, set_dotted
+from sb3_dpg.common.planning import PROTOCOLS
+from sb3_dpg.experiments.results import SUMMARY_CSV
+from sb3_dpg.experiments.runner import canonical_name, check_env_id, merge_params, resolve_algorithm
+from sb3_dpg.experiments.sweep import ProgressPrinter, SweepResult, grid_specs, report_failures, run_sweep, set_dotted
 
 LEARNING_CURVE_PNG = "learning_curve.png"
-SUMMARY_CSV = "summary.csv"
 
-# rl-zoo hyperparameter keys that are not constructor arguments.
-_ZOO_TIMESTEPS, _ZOO_N_ENVS, _ZOO_ENV_KWARGS, _ZOO_POLICY = "n_timesteps", "n_envs", "env_kwargs", "policy"
+# A bare (unquoted) value that is not a Python literal must be a word, such as adaptive or natural.
+_WORD = re.compile(r"[A-Za-z_][\w.-]*")
+
+#: The rl_zoo3 scripts ``sb3-dpg zoo`` runs (any other rl_zoo3.cli script name is passed on too).
+ZOO_SCRIPTS = ("train", "enjoy", "plot_train", "all_plots", "plot_from_file")
 
 
 def parse_value(text: str) -> Any:
     """
     :param text: a Python literal (``0.3``, ``"{'a': 2}"``, ``True``, ``None``) or a bare word
-    :return: the literal's value, or the text itself (so ``step_rule=adaptive`` needs no quotes)
+    :return: the literal's value, or the word itself (so ``step_rule=adaptive`` needs no quotes)
+    :raises argparse.ArgumentTypeError: for anything else, e.g. the mistyped number ``0..1``
+        (quote it, ``"'0..1'"``, to pass the text)
     """
     try:
         return ast.literal_eval(text)
     except (ValueError, SyntaxError):
-        return text
+        if _WORD.fullmatch(text.strip()):
+            return text.strip()
+        raise argparse.ArgumentTypeError(f"{text!r} is neither a number, a Python literal nor a word") from None
 
 
 def parse_assignment(text: str) -> tuple[str, str]:
@@ -46,70 +60,106 @@ def parse_assignment(text: str) -> tuple[str, str]:
     return key.strip(), value.strip()
 
 
-def parse_grid_values(text: str) -> list[Any]:
+def parse_grid_values(text: str, key: str | None = None) -> list[Any]:
     """
     :param text: comma-separated values, e.g. ``0,0.05,0.1`` or ``vanilla,natural`` or
         ``"{'a': 1},{'a': 2}"``
+    :param key: the parameter the values are for: a parameter whose default is a number (see
+        :func:`numeric_parameters`) takes only numbers (and ``None``)
     :return: the values
+    :raises argparse.ArgumentTypeError: when a value is not a number where one is expected, or the
+        values mix numbers and words
     """
-    value = parse_value(text)
-    if isinstance(value, tuple):
-        return list(value)
-    if value is not text:
-        return [value]
-    return [parse_value(part.strip()) for part in text.split(",") if part.strip()]
+    try:
+        value = ast.literal_eval(text)
+    except (ValueError, SyntaxError):
+        values = [parse_value(part.strip()) for part in text.split(",") if part.strip()]
+    else:
+        values = list(value) if isinstance(value, tuple) else [value]
+    if not values:
+        raise argparse.ArgumentTypeError(f"no values in {text!r}")
+    numbers = [_is_number(value) for value in values]
+    words = [value for value in values if isinstance(value, str)]
+    expects_number = key is not None and key in numeric_parameters()
+    if words and (expects_number or any(numbers)):
+        what = key or "a grid of numbers"
+        raise argparse.ArgumentTypeError(f"{words[0]!r} is not a number, as {what} needs (values {text!r})")
+    return values
 
 
-def _params(assignments: Sequence[str] | None) -> dict[str, Any]:
+def _is_number(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+@functools.cache
+def numeric_parameters() -> frozenset[str]:
+    """
+    :return: the constructor arguments of the algorithms, and (as ``step_rule_kwargs.<name>``) of
+        the step rules and schedules, whose default is a number: a word given for one of them is a
+        typing error, reported when the command line is parsed rather than when the runs fail
+    """
+    from sb3_dpg import ALGORITHMS
+    from sb3_dpg.common import step_rules
+
+    def numeric(klass: type) -> set[str]:
+        names = set()
+        for cls in klass.__mro__:
+            if "__init__" in vars(cls) and cls.__module__.startswith("sb3_dpg"):
+                names |= {name for name, p in inspect.signature(cls.__init__).parameters.items() if _is_number(p.default)}
+        return names
+
+    names = set().union(*(numeric(cls) for cls in ALGORITHMS.values()))
+    rule_classes = [
+        value
+        for value in vars(step_rules).values()
+        if isinstance(value, type) and issubclass(value, (step_rules.StepRule, step_rules.StepSchedule))
+    ]
+    names |= {f"step_rule_kwargs.{name}" for klass in rule_classes for name in numeric(klass)}
+    return frozenset(names)
+
+
+def _params(assignments: Sequence[str] | None, parser: argparse.ArgumentParser) -> dict[str, Any]:
     params: dict[str, Any] = {}
     for assignment in assignments or ():
-        key, value = parse_assignment(assignment)
-        set_dotted(params, key, parse_value(value))
+        try:
+            key, text = parse_assignment(assignment)
+            values = parse_grid_values(text, key) if key in numeric_parameters() else [parse_value(text)]
+            if len(values) != 1:
+                raise argparse.ArgumentTypeError(f"{key} takes one value, got {text!r} (sweep it with --grid)")
+            set_dotted(params, key, values[0])
+        except (argparse.ArgumentTypeError, ValueError) as error:
+            parser.error(f"{assignment!r}: {error}")
     return params
-
-
-def load_config(path: str | Path, env_id: str) -> dict[str, Any]:
-    """
-    Hyperparameters from a YAML file: an rl-zoo style file (``{env_id: {...}}``, the env's
-    section is used) or a plain mapping of constructor arguments.
-
-    :param path: the YAML file
-    :param env_id: the env whose section to take
-    :return: the mapping (``n_timesteps``, ``n_envs``, ``env_kwargs`` and ``policy`` included)
-    """
-    import yaml
-
-    from sb3_dpg.experiments.zoo import parse_policy_kwargs
-
-    with open(path, encoding="utf-8") as stream:
-        data = yaml.safe_load(stream) or {}
-    if not isinstance(data, dict):
-        raise ValueError(f"{path} must hold a mapping, got {type(data).__name__}")
-    section = data.get(env_id, data)
-    if not isinstance(section, dict):
-        raise ValueError(f"The {env_id!r} section of {path} must be a mapping")
-    section = dict(section)
-    if "policy_kwargs" in section:
-        section["policy_kwargs"] = parse_policy_kwargs(section["policy_kwargs"])
-    return section
 
 
 def _slug(text: str) -> str:
     return re.sub(r"[^\w.=-]+", "_", text).strip("_")
 
 
-def _run_settings(args: argparse.Namespace, parser: argparse.ArgumentParser) -> dict[str, Any]:
-    config = load_config(args.config, args.env) if args.config else {}
-    config_timesteps = config.pop(_ZOO_TIMESTEPS, None)
-    timesteps = args.timesteps or config_timesteps
-    n_envs = int(config.pop(_ZOO_N_ENVS, 1))
-    env_kwargs = {**dict(config.pop(_ZOO_ENV_KWARGS, None) or {}), **_params(args.env_kwarg)}
-    policy = config.pop(_ZOO_POLICY, "LinearPolicy")
-    if policy != "LinearPolicy":
-        config["policy"] = policy
-    params = merge_params(config, _params(args.param))
-    if timesteps is None and args.env not in THESIS_TRIALS:
-        parser.error(f"--timesteps is required for {args.env} (thesis budgets exist for {', '.join(THESIS_TRIALS)})")
+def _run_settings(args: argparse.Namespace, parser: argparse.ArgumentParser, algorithms: Sequence[str]) -> dict[str, Any]:
+    from sb3_dpg.experiments import zoo
+
+    try:
+        check_env_id(args.env)
+    except ValueError as error:
+        parser.error(str(error))
+    model_kwargs: dict[str, Any] = {}
+    env_kwargs: dict[str, Any] = {}
+    n_envs, file_timesteps = 1, None
+    if args.config:
+        try:
+            config = zoo.load_config(resolve_algorithm(algorithms[0])[0], args.env, path=args.config)
+        except (OSError, KeyError, ValueError) as error:
+            parser.error(f"--config {args.config}: {error.args[0] if error.args else error}")
+        model_kwargs, env_kwargs = dict(config.model_kwargs), dict(config.env_kwargs)
+        n_envs, file_timesteps = config.n_envs, config.n_timesteps
+        if model_kwargs.get("policy") == "LinearPolicy":
+            del model_kwargs["policy"]  # the default: left out, so the run ids are those of a run without --config
+    env_kwargs.update(_params(args.env_kwarg, parser))
+    params = merge_params(model_kwargs, _params(args.param, parser))
+    timesteps = args.timesteps or file_timesteps
+    if timesteps is None and args.env not in PROTOCOLS:
+        parser.error(f"--timesteps is required for {args.env} (the thesis gives budgets for {', '.join(PROTOCOLS)})")
     return {
         "total_timesteps": None if timesteps is None else int(float(timesteps)),
         "params": params,
@@ -133,18 +183,6 @@ def _all_names() -> list[str]:
     return list(dict.fromkeys([*ALGORITHMS, *FIGURE_4_22]))
 
 
-def _print_outcome(outcome: RunOutcome, done: int, total: int) -> None:
-    spec = outcome.spec
-    where = f"[{done}/{total}] {spec.config} seed={spec.seed} ({spec.run_id})"
-    if outcome.status == "completed":
-        final = outcome.final_return
-        final_text = "no evaluations" if final is None else f"final return {final:.3f}"
-        print(f"{where}: {final_text} in {outcome.duration:.1f} s", flush=True)
-    else:
-        last_line = (outcome.error or "").strip().splitlines()[-1:] or ["unknown error"]
-        print(f"{where}: FAILED: {last_line[0]}", flush=True)
-
-
 def _report(result: SweepResult, args: argparse.Namespace) -> int:
     if result.skipped:
         print(f"{len(result.skipped)} finished run(s) skipped (resumed); --force reruns them")
@@ -152,11 +190,7 @@ def _report(result: SweepResult, args: argparse.Namespace) -> int:
         print(f"{len(result.not_retried)} failed run(s) left alone; --retry-failed reruns them")
     if result.results_path.is_file():
         _plot_and_summarise(result.results_path, result.out_dir / LEARNING_CURVE_PNG, args)
-    failures = result.failed + result.not_retried
-    if failures:
-        print(f"{len(failures)} run(s) failed; tracebacks in {result.out_dir / FAILURES_DIR}", file=sys.stderr)
-        return 1
-    return 0
+    return 1 if report_failures(result) else 0
 
 
 def _plot_and_summarise(results_path: Path, png_path: Path, args: argparse.Namespace) -> None:
@@ -179,7 +213,7 @@ def _plot_and_summarise(results_path: Path, png_path: Path, args: argparse.Names
 
 def _train(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     algorithms = _algorithms(args.algo, parser)
-    settings = _run_settings(args, parser)
+    settings = _run_settings(args, parser, algorithms)
     out = Path(args.out or Path("results") / _slug(f"{'+'.join(algorithms)}-{args.env}"))
     try:
         specs = grid_specs(algorithms, args.env, seeds=args.seeds, **settings)
@@ -195,18 +229,21 @@ def _train(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
         save_models=not args.no_save,
         save_monitor=not args.no_save,
         progress_bar=args.progress_bar,
-        on_outcome=_print_outcome,
+        on_outcome=ProgressPrinter(),
     )
     return _report(result, args)
 
 
 def _sweep(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     algorithms = _algorithms(args.algo, parser)
-    settings = _run_settings(args, parser)
     grid: dict[str, list[Any]] = {}
     for assignment in args.grid or ():
-        key, values = parse_assignment(assignment)
-        grid[key] = parse_grid_values(values)
+        try:
+            key, values = parse_assignment(assignment)
+            grid[key] = parse_grid_values(values, key)
+        except argparse.ArgumentTypeError as error:
+            parser.error(f"--grid {assignment!r}: {error}")
+    settings = _run_settings(args, parser, algorithms)
     name = args.name or _slug("-".join([*algorithms, args.env, *grid]))
     out = Path(args.out or Path("results") / name)
     try:
@@ -226,7 +263,7 @@ def _sweep(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
         save_models=args.save_models,
         save_monitor=args.monitor,
         progress_bar=args.progress_bar,
-        on_outcome=_print_outcome,
+        on_outcome=ProgressPrinter(),
     )
     return _report(result, args)
 
@@ -246,6 +283,24 @@ def _plot(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
 def _reproduce(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     from sb3_dpg.experiments import figures
 
+    docs = args.write_docs or args.check_docs
+    if docs:
+        if args.figure is not None:
+            parser.error("--write-docs and --check-docs run no figure: give no FIGURE")
+        try:
+            up_to_date = figures.write_results_docs(docs, check=bool(args.check_docs))
+        except (OSError, ValueError) as error:
+            parser.error(str(error))
+        if up_to_date:
+            print(f"{docs}: the recipe prose is up to date")
+            return 0
+        if args.check_docs:
+            print(f"{docs}: the recipe prose differs from sb3_dpg/experiments/figures.py; run --write-docs {docs}")
+            return 1
+        print(f"{docs}: recipe prose rewritten from sb3_dpg/experiments/figures.py")
+        return 0
+    if args.figure is None:
+        parser.error("the FIGURE to reproduce is required (e.g. 4-22, or all)")
     if args.figure != "all":
         try:
             figures.get_recipe(args.figure)
@@ -253,7 +308,58 @@ def _reproduce(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int
             parser.error(str(error))
     out = Path(args.out or Path("results") / _slug(f"figure-{args.figure}"))
     outcome = figures.reproduce(args.figure, out, seeds=args.seeds, workers=args.workers, quick=args.quick, force=args.force)
-    return outcome if isinstance(outcome, int) else 0
+    return 1 if figures.failed_runs(outcome) else 0
+
+
+def _tune(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
+    try:
+        from optuna.trial import TrialState
+
+        from sb3_dpg.experiments import tuning
+    except ImportError as error:
+        parser.error(f'sb3-dpg tune needs Optuna, the "tune" extra: pip install "sb3-dpg[tune]" ({error})')
+    import yaml
+
+    overrides = {}
+    for item in args.hyperparams:
+        key, separator, value = item.partition(":")
+        if not separator:
+            parser.error(f"-params: expected KEY:VALUE, got {item!r}")
+        overrides[key] = yaml.safe_load(value)  # rl-zoo's syntax: 5, 0.3, null, "{a: 1}"
+    try:
+        study = tuning.run_study(
+            study_name=args.study_name,
+            storage=args.storage,
+            n_trials=args.n_trials,
+            algorithm=args.algo,
+            env_id=args.env,
+            n_timesteps=args.n_timesteps,
+            step_rule=args.step_rule,
+            max_total_trials=args.max_total_trials,
+            sampler=args.sampler,
+            pruner=args.pruner,
+            n_startup_trials=args.n_startup_trials,
+            seed=args.seed,
+            hyperparams_overrides=overrides,
+            final_fraction=args.final_fraction,
+            worker_id=args.worker_id,
+        )
+    except (KeyError, ValueError) as error:
+        parser.error(str(error.args[0] if error.args else error))
+    complete = study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))
+    print(f"Study {study.study_name!r}: {len(complete)} complete trials of {len(study.trials)}")
+    if complete:
+        print(f"Best score {study.best_value:.4f} with {tuning.convert_params(study.best_params)}")
+    return 0
+
+
+def _zoo(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
+    try:
+        from sb3_dpg.experiments import rl_zoo3_plugin
+    except ImportError as error:
+        parser.error(f'sb3-dpg zoo needs rl_zoo3, the "zoo" extra: pip install "sb3-dpg[zoo]" ({error})')
+    rl_zoo3_plugin.main([args.script, *args.arguments])
+    return 0
 
 
 def _add_run_arguments(parser: argparse.ArgumentParser, default_seeds: int) -> None:
@@ -269,11 +375,15 @@ def _add_run_arguments(parser: argparse.ArgumentParser, default_seeds: int) -> N
     parser.add_argument(
         "--seeds", type=int, default=default_seeds, metavar="N", help=f"seeds 0 … N-1 (default {default_seeds})"
     )
-    budgets = ", ".join(f"{env} {trials} trials" for env, trials in THESIS_TRIALS.items())
+    budgets = ", ".join(f"{env} {protocol.trials} trials" for env, protocol in PROTOCOLS.items())
     parser.add_argument(
         "--timesteps", type=float, metavar="T", help=f"environment steps per run; default the thesis budget ({budgets})"
     )
-    parser.add_argument("--config", metavar="YML", help="hyperparameter YAML (rl-zoo style {ENV: {...}} or a plain mapping)")
+    parser.add_argument(
+        "--config",
+        metavar="YML",
+        help="hyperparameter YAML (rl-zoo style {ENV: {...}} or a plain mapping), read by sb3_dpg.experiments.zoo.load_config",
+    )
     parser.add_argument(
         "--param",
         action="append",
@@ -301,10 +411,30 @@ def _add_reference_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def _add_tune_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--algo", required=True, help="dpg, ndpg, adpg, andpg, spg, nspg, aspg or anspg")
+    parser.add_argument("--env", required=True, help="an env id with an entry in the algorithm's zoo file")
+    parser.add_argument("--study-name", required=True)
+    parser.add_argument("--storage", required=True, help="journal file (*.log) or database URL (sqlite:///tuning.db)")
+    parser.add_argument("--n-trials", type=int, default=None, help="trials run by this worker")
+    parser.add_argument("--max-total-trials", type=int, default=None, help="trials of the whole study, over all workers")
+    parser.add_argument("-n", "--n-timesteps", type=int, default=None, help="budget per trial (default: the zoo entry's)")
+    parser.add_argument("--step-rule", default=None, help="step rule to tune (default: the algorithm's own)")
+    parser.add_argument("--sampler", default="tpe", choices=["tpe", "random"])
+    parser.add_argument("--pruner", default="median", choices=["median", "halving", "none"])
+    parser.add_argument("--n-startup-trials", type=int, default=5)
+    parser.add_argument("--seed", type=int, default=None, help="seed of this worker (give each worker its own)")
+    parser.add_argument("--final-fraction", type=float, default=0.2, help="fraction of the learning curve scored")
+    parser.add_argument("--worker-id", default=None, help="recorded on each trial (default host:pid)")
+    parser.add_argument(
+        "-params", "--hyperparams", nargs="+", default=[], metavar="KEY:VALUE", help="fixed zoo hyperparameters"
+    )
+
+
 def build_parser() -> argparse.ArgumentParser:
     """:return: the ``sb3-dpg`` argument parser"""
     parser = argparse.ArgumentParser(
-        prog="sb3-dpg", description="Train, sweep and plot linear DPG/SPG (Islam 2015) on Gymnasium envs."
+        prog="sb3-dpg", description="Train, sweep, plot and tune linear DPG/SPG (Islam 2015) on Gymnasium envs."
     )
     commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
@@ -354,16 +484,42 @@ def build_parser() -> argparse.ArgumentParser:
 
     reproduce = commands.add_parser(
         "reproduce",
-        help="reproduce a thesis figure (sb3_dpg.experiments.figures)",
-        description="Reproduce a figure of the thesis with sb3_dpg.experiments.figures.reproduce.",
+        help="reproduce a thesis figure (sb3_dpg.experiments.figures), or write the recipes into the results page",
+        description="Reproduce a figure of the thesis with sb3_dpg.experiments.figures.reproduce; exits with 1 when "
+        "runs failed. --write-docs rewrites the recipe prose of a results page (docs/RESULTS.md) and runs nothing.",
     )
-    reproduce.add_argument("figure", metavar="FIGURE", help="the figure, e.g. 4-5 or 4-22")
+    reproduce.add_argument("figure", metavar="FIGURE", nargs="?", help="the figure, e.g. 4-5 or 4-22, or all")
     reproduce.add_argument("--out", metavar="DIR", help="output directory (default results/figure-FIGURE)")
     reproduce.add_argument("--seeds", type=int, metavar="N", help="seeds (default: the thesis's)")
     reproduce.add_argument("--workers", type=int, metavar="K", help="parallel worker processes (default: all cores)")
     reproduce.add_argument("--quick", action="store_true", help="a small budget, for a smoke test")
     reproduce.add_argument("--force", action="store_true", help="rerun finished runs instead of resuming")
+    documentation = reproduce.add_mutually_exclusive_group()
+    documentation.add_argument(
+        "--write-docs", metavar="MD", help="rewrite the titles, Thesis and Recipe note paragraphs of MD from the recipes"
+    )
+    documentation.add_argument("--check-docs", metavar="MD", help="exit with 1 if --write-docs would change MD")
     reproduce.set_defaults(handler=_reproduce, subparser=reproduce)
+
+    tune = commands.add_parser(
+        "tune",
+        help="tune an algorithm with Optuna; several workers share one study (the tune extra)",
+        description="Create or join the Optuna study STUDY_NAME in STORAGE and run trials of ALGO on ENV "
+        "(sb3_dpg.experiments.tuning.run_study). Start several with the same --study-name and --storage, each "
+        "with its own --seed, to tune with several workers.",
+    )
+    _add_tune_arguments(tune)
+    tune.set_defaults(handler=_tune, subparser=tune)
+
+    zoo = commands.add_parser(
+        "zoo",
+        help="run an rl_zoo3 script (train, enjoy, ...) with the sb3-dpg algorithms (the zoo extra)",
+        description="Register the sb3-dpg algorithms in rl_zoo3 and run its SCRIPT with the ARGUMENTS unchanged, "
+        "e.g. sb3-dpg zoo train --algo andpg --env GridWorldMDP-v0 -f logs (sb3_dpg.experiments.rl_zoo3_plugin).",
+    )
+    zoo.add_argument("script", metavar="SCRIPT", help=f"an rl_zoo3 script: {', '.join(ZOO_SCRIPTS)}")
+    zoo.add_argument("arguments", metavar="ARGUMENTS", nargs=argparse.REMAINDER, help="rl_zoo3's own arguments")
+    zoo.set_defaults(handler=_zoo, subparser=zoo)
     return parser
 
 

@@ -14,14 +14,20 @@ The recipes are built when asked for (:func:`figure_recipes`), so the Figure 4-2
 read as they are at that moment. A curve that names a Figure 4-22 label is resolved into its
 algorithm and keyword arguments at build time: the run ids then hash the actual settings, and a
 changed configuration is rerun instead of being resumed from a stale result.
+
+Seeds, trials and RBF centres default to the thesis's protocol of the MDP
+(:data:`~sb3_dpg.common.planning.PROTOCOLS`). The prose of a recipe (its title, what the thesis
+reports, the note on choices made here) is also the prose of ``docs/RESULTS.md``:
+``sb3-dpg reproduce --write-docs docs/RESULTS.md`` (:func:`write_results_docs`) rewrites those
+paragraphs of the page from the recipes and leaves its numbers alone.
 """
 
 from __future__ import annotations
 
 import copy
 import dataclasses
-import math
 import os
+import re
 import shutil
 import sys
 import time
@@ -29,40 +35,25 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-import gymnasium as gym
-import numpy as np
-
 from sb3_dpg import ALGORITHMS
+from sb3_dpg.common.planning import PROTOCOLS
 from sb3_dpg.experiments import configurations
-from sb3_dpg.experiments.results import COMBINED_CSV, MANIFEST
+from sb3_dpg.experiments.results import COMBINED_CSV, MANIFEST, SUMMARY_CSV, write_text
 from sb3_dpg.experiments.runner import RunSpec, merge_params, resolve_algorithm
-from sb3_dpg.experiments.sweep import RunOutcome, run_file, run_sweep
+from sb3_dpg.experiments.sweep import ProgressPrinter, report_failures, run_file, run_sweep
 
 if TYPE_CHECKING:
-    import pandas as pd
     from matplotlib.figure import Figure
 
-#: Files :func:`reproduce` writes into its output directory (besides the sweep's ``runs/`` etc.).
+#: The plot :func:`reproduce` writes into its output directory (besides the sweep's ``runs/`` etc.).
 FIGURE_PNG = "figure.png"
-SUMMARY_CSV = "summary.csv"
 
-#: The thesis's protocols (§3.4): seeds ("experiments") and learning trials per MDP, and the RBF
-#: centres per dimension of the policy features (Toy 20; Grid World 5 × 5 = 25; Cart Pole 10 × 10 = 100).
 TOY, GRID_WORLD, CART_POLE = "ToyMDP-v0", "GridWorldMDP-v0", "CartPoleMDP-v0"
-PROTOCOLS: dict[str, dict[str, int]] = {
-    TOY: {"seeds": 25, "trials": 200, "n_centres": 20},
-    GRID_WORLD: {"seeds": 5, "trials": 500, "n_centres": 5},
-    CART_POLE: {"seeds": 3, "trials": 1800, "n_centres": 10},
-}
 
-#: ``quick=True``: at most this many seeds and trials per curve (a smoke test, not a result).
+#: ``quick=True``: at most this many seeds per curve (a smoke test, not a result).
 QUICK_SEEDS = 2
+#: ``quick=True``: at most this many learning trials per run.
 QUICK_TRIALS = 10
-
-#: The early part of a learning curve (a fraction of the trials) whose mean return measures speed.
-EARLY_FRACTION = 0.25
-#: The late part (a fraction of the trials) whose mean return is the level a curve settles at.
-LATE_FRACTION = 0.1
 
 # The thesis's exploration sweeps (Fig. 4-5 and 4-11): σ = 0, 0.05, …, 0.5.
 _SIGMAS = tuple(round(0.05 * k, 2) for k in range(11))
@@ -131,8 +122,8 @@ class FigureRecipe:
 
     def specs(self, seeds: int | None = None, trials: int | None = None) -> list[RunSpec]:
         """
-        :param seeds: seeds per curve (default :attr:`seeds`)
-        :param trials: learning trials per run (default :attr:`trials`)
+        :param seeds: seeds per curve (default the recipe's ``seeds``)
+        :param trials: learning trials per run (default the recipe's ``trials``)
         :return: one spec per curve and seed, curves in legend order, seeds innermost
         """
         n_seeds = self.seeds if seeds is None else int(seeds)
@@ -148,25 +139,13 @@ class FigureRecipe:
                 algorithm, base = table[curve.algorithm][0], copy.deepcopy(dict(table[curve.algorithm][1]))
             else:
                 algorithm, base = resolve_algorithm(curve.algorithm)
+            # The recipes reproduce the thesis: its step rule, exploration and critic, not today's defaults.
+            base = merge_params(copy.deepcopy(ALGORITHMS[algorithm].thesis_settings), base)
             params = merge_params(merge_params(features, base), curve.params)
-            budget = n_trials * steps_per_trial(self.env_id, params)
+            budget = PROTOCOLS[self.env_id].timesteps(1, params.get("n_episodes"), params.get("n_steps"), trials=n_trials)
             for seed in range(curve.seed_offset, curve.seed_offset + n_seeds):
                 specs.append(RunSpec(algorithm, self.env_id, seed, budget, params, label=curve.label))
         return specs
-
-
-def steps_per_trial(env_id: str, params: Mapping[str, Any]) -> int:
-    """
-    :param env_id: the env (its registered time limit is the episode length)
-    :param params: constructor keyword arguments (``n_episodes`` or ``n_steps`` set the trial length)
-    :return: environment steps of one learning trial (one env)
-    """
-    if params.get("n_steps") is not None:
-        return int(params["n_steps"])
-    horizon = gym.spec(env_id).max_episode_steps
-    if horizon is None:
-        raise ValueError(f"{env_id} has no time limit: give the recipe's curves n_steps")
-    return int(params.get("n_episodes") or 1) * int(horizon)
 
 
 # ------------------------------------------------------------------------------------------ recipes
@@ -195,8 +174,14 @@ def _two_runs(label: str, algorithm: str, seeds: int) -> tuple[Curve, Curve]:
     return Curve(f"{label} 1", algorithm), Curve(f"{label} 2", algorithm, seed_offset=seeds)
 
 
+def _protocol(env_id: str) -> dict[str, int]:
+    # The FigureRecipe fields that the thesis's protocol of the MDP sets (§3.4).
+    protocol = PROTOCOLS[env_id]
+    return {"seeds": protocol.seeds, "trials": protocol.trials, "n_centres": protocol.n_centres}
+
+
 def _toy(figure: str, title: str, curves: Sequence[Curve], thesis: str, note: str = "", **kwargs: Any) -> FigureRecipe:
-    return FigureRecipe(figure, title, TOY, tuple(curves), **{**PROTOCOLS[TOY], **kwargs}, thesis=thesis, note=note)
+    return FigureRecipe(figure, title, TOY, tuple(curves), **{**_protocol(TOY), **kwargs}, thesis=thesis, note=note)
 
 
 def figure_recipes() -> dict[str, FigureRecipe]:
@@ -205,7 +190,7 @@ def figure_recipes() -> dict[str, FigureRecipe]:
 
     :return: figure id → recipe, Toy MDP figures first and the long Cart Pole figure last
     """
-    toy_seeds = PROTOCOLS[TOY]["seeds"]
+    toy_seeds = PROTOCOLS[TOY].seeds
     fig_4_22 = configurations.FIGURE_4_22
     cm_dpg = ((0.999, 10), (0.999, 100), (0.999, 1000), (0.995, 10))
     cm_spg = ((0.999, 1000), (0.995, 1000), (0.999, 100))
@@ -256,8 +241,9 @@ def figure_recipes() -> dict[str, FigureRecipe]:
             "Effect of c (ε = c/√t) on adaptive vanilla DPG",
             [Curve(f"c={_fraction(c)}", "ADPG", {"step_rule_kwargs": {"c": float(c)}}) for c in _ADAPTIVE_SCALES],
             "§4.3.2: the c parameter can be chosen arbitrarily high; it only needs to keep ε from becoming too small.",
-            "ADPG's step is capped at max_step_norm (default 0.5) and its denominator floored (SPEC §6 guard): with "
-            "a large c every step hits the cap, so the large-c curves coincide by construction.",
+            "ADPG's step is capped at max_step_norm (default 0.5) and its denominator floored (sb3-dpg's guard "
+            "against the unbounded adaptive step of Islam 2015, §4.8): with a large c every step hits the cap, so "
+            "the large-c curves coincide by construction.",
             sweep=True,
         ),
         _toy(
@@ -397,7 +383,7 @@ def figure_recipes() -> dict[str, FigureRecipe]:
             "Stochastic and deterministic policy gradient on Grid World",
             GRID_WORLD,
             (Curve("SPG", "SPG"), Curve("DPG", "DPG")),
-            **PROTOCOLS[GRID_WORLD],
+            **_protocol(GRID_WORLD),
             thesis="§4.1.1: averaged over 5 experiments of 500 trials, SPG performs better than DPG on the Grid World "
             "(plot: both between about 4 and 16).",
             note="Step sizes and σ are the Toy-tuned defaults (σ in normalised action units: 0.4 is 1.0 of the [0, 5] "
@@ -408,7 +394,7 @@ def figure_recipes() -> dict[str, FigureRecipe]:
             "Comparing algorithms on Grid World",
             GRID_WORLD,
             tuple(Curve(label, label) for label in ("DPG", "NDPG", "ADPG", "ANDPG", "DPG Nesterov")),
-            **PROTOCOLS[GRID_WORLD],
+            **_protocol(GRID_WORLD),
             thesis="§4.7.1: adaptive vanilla and natural DPG outperform the other algorithms (Nesterov's, vanilla and "
             "natural) and converge to a better policy without tuning of the learning rate.",
             note="The legend is missing from the text; the Figure 4-22 settings (tuned on the Toy MDP) are used as they are.",
@@ -430,9 +416,9 @@ def figure_recipes() -> dict[str, FigureRecipe]:
                 ),
                 Curve("DPG, decay step (as in 4-23)", "DPG"),
             ),
-            seeds=PROTOCOLS[GRID_WORLD]["seeds"],
+            seeds=PROTOCOLS[GRID_WORLD].seeds,
             trials=1500,
-            n_centres=PROTOCOLS[GRID_WORLD]["n_centres"],
+            n_centres=PROTOCOLS[GRID_WORLD].n_centres,
             thesis="§4.8: with α = A/(1 + 10t/T), a small step and more trials, convergence is slower but to a much "
             "better local optimum; vanilla DPG improves significantly on its Figure 4-23 result (plot: up to about 30 "
             "over 1600 trials).",
@@ -444,7 +430,7 @@ def figure_recipes() -> dict[str, FigureRecipe]:
             "Comparison of algorithms on the Cart Pole MDP",
             CART_POLE,
             tuple(Curve(label, label) for label in ("DPG", "NDPG", "ADPG", "ANDPG")),
-            **PROTOCOLS[CART_POLE],
+            **_protocol(CART_POLE),
             thesis="§4.7.2: without tuning, adaptive natural DPG converges to a good local optimum close to the optimal "
             "cumulative reward of 52 (text: averaged over 5 experiments; §3.4: 3 experiments of 1800 trials).",
             note="The legend is missing from the text; the curves are the four DPG variants at their (Toy-tuned) "
@@ -486,107 +472,70 @@ def _normalise_id(figure: str) -> str:
     return text.replace(".", "-").replace(" ", "")
 
 
+# ------------------------------------------------------------------------------------------ documentation
+
+_FIGURE_HEADING = re.compile(r"### Figure (?P<figure>\S+) — (?P<title>.*)")
+_THESIS_LINE = re.compile(r"^\*\*Thesis:\*\* .*$", re.MULTILINE)
+_NOTE_PARAGRAPH = re.compile(r"^\*\*Recipe note:\*\* .*\n(\n|\Z)", re.MULTILINE)
+
+
+def update_results_markdown(text: str, recipes: Mapping[str, FigureRecipe] | None = None) -> str:
+    """
+    Rewrite the recipe prose of a results page (``docs/RESULTS.md``) from the recipes: in each
+    section ``### Figure <id> — <title>``, the title, the ``**Thesis:**`` paragraph and the
+    ``**Recipe note:**`` paragraph after it (added, replaced or removed as the recipe says). Every
+    other line (the numbers of the runs and what they show) is left as it is.
+
+    :param text: the Markdown page
+    :param recipes: figure id → recipe (default :func:`figure_recipes`)
+    :return: the page with the recipes' prose
+    """
+    recipes = figure_recipes() if recipes is None else recipes
+    sections = re.split(r"(?m)^(?=#{1,3} )", text)
+    documented = []
+    for index, section in enumerate(sections):
+        match = _FIGURE_HEADING.match(section)
+        if match is None:
+            continue
+        figure = match["figure"]
+        if figure not in recipes:
+            raise ValueError(f"The page has a section for Figure {figure}, which has no recipe")
+        documented.append(figure)
+        sections[index] = _update_section(section, recipes[figure])
+    missing = [figure for figure in recipes if figure not in documented]
+    if missing:
+        raise ValueError(f"The page has no section '### Figure <id> — <title>' for {', '.join(missing)}")
+    return "".join(sections)
+
+
+def _update_section(section: str, recipe: FigureRecipe) -> str:
+    _, _, body = section.partition("\n")
+    body = _NOTE_PARAGRAPH.sub("", body)
+    thesis = _THESIS_LINE.search(body)
+    if thesis is None:
+        raise ValueError(f"The section of Figure {recipe.figure} has no '**Thesis:** ...' paragraph")
+    prose = f"**Thesis:** {recipe.thesis}" + (f"\n\n**Recipe note:** {recipe.note}" if recipe.note else "")
+    return f"### Figure {recipe.figure} — {recipe.title}\n{body[: thesis.start()]}{prose}{body[thesis.end() :]}"
+
+
+def write_results_docs(path: str | os.PathLike[str], check: bool = False) -> bool:
+    """
+    Bring the recipe prose of a results page up to date (see :func:`update_results_markdown`);
+    ``sb3-dpg reproduce --write-docs docs/RESULTS.md`` calls this. Nothing is run.
+
+    :param path: the Markdown page
+    :param check: only compare, do not write
+    :return: whether the page was already up to date
+    """
+    path = Path(path)
+    text = path.read_text(encoding="utf-8")
+    updated = update_results_markdown(text)
+    if updated != text and not check:
+        write_text(path, updated)
+    return updated == text
+
+
 # ------------------------------------------------------------------------------------------ running
-
-
-class _Progress:
-    """Prints failures at once and progress about every tenth of the runs."""
-
-    def __init__(self, figure: str) -> None:
-        self.figure = figure
-        self.failures = 0
-        self.start = time.perf_counter()
-
-    def __call__(self, outcome: RunOutcome, done: int, total: int) -> None:
-        if outcome.status != "completed":
-            self.failures += 1
-            last_line = (outcome.error or "").strip().splitlines()[-1:] or ["unknown error"]
-            print(f"  {outcome.spec.config} seed={outcome.spec.seed}: FAILED: {last_line[0]}", file=sys.stderr, flush=True)
-        if done == total or done % max(total // 10, 1) == 0:
-            print(f"  [{done}/{total}] runs done, {time.perf_counter() - self.start:.0f} s", flush=True)
-
-
-def summarise(
-    results: pd.DataFrame,
-    trials: int | None = None,
-    early_fraction: float = EARLY_FRACTION,
-    late_fraction: float = LATE_FRACTION,
-) -> pd.DataFrame:
-    """
-    The final-return summary (:func:`~sb3_dpg.experiments.plotting.summary_table`) with, per
-    curve, the mean return over the first ``early_fraction`` of the trials (speed) and over the last
-    ``late_fraction`` (the level reached, less noisy than the last evaluation alone), each with its
-    bootstrap CI over seeds, and the mean over all trials (the area under the curve).
-
-    :param results: tidy rows of a figure
-    :param trials: the planned trials (default the largest trial in ``results``)
-    :param early_fraction: the early part of the curve
-    :param late_fraction: the late part of the curve
-    :return: one row per curve, in legend order
-    """
-    from sb3_dpg.experiments.plotting import bootstrap_ci, summary_table
-
-    table = summary_table(results)
-    trials = int(results["trial"].max()) if trials is None else int(trials)
-    early_end = max(math.ceil(early_fraction * trials), 1)
-    late_start = min(trials - math.ceil(late_fraction * trials) + 1, trials)
-    returns = results.groupby("run_id")["discounted_return"]
-    windows = {
-        "early": results[results["trial"] <= early_end].groupby("run_id")["discounted_return"].mean(),
-        "late": results[results["trial"] >= late_start].groupby("run_id")["discounted_return"].mean(),
-    }
-    config_of_run = results.groupby("run_id")["config"].first()
-    rng = np.random.default_rng(0)
-    columns: dict[str, list[float]] = {f"{name}_{part}": [] for name in windows for part in ("mean", "ci_low", "ci_high")}
-    area = []
-    for group in table["group"]:
-        runs = config_of_run.index[config_of_run == group]
-        for name, per_run in windows.items():
-            values = per_run.reindex(runs).dropna().to_numpy()
-            low, high = bootstrap_ci(values, rng=rng) if values.size else (np.nan, np.nan)
-            columns[f"{name}_mean"].append(float(values.mean()) if values.size else np.nan)
-            columns[f"{name}_ci_low"].append(low)
-            columns[f"{name}_ci_high"].append(high)
-        area.append(float(returns.mean().reindex(runs).mean()))
-    return table.assign(early_trials=early_end, late_from_trial=late_start, **columns, auc_mean=area)
-
-
-def format_figure_summary(table: pd.DataFrame) -> str:
-    """
-    :param table: the output of :func:`summarise`
-    :return: an aligned plain-text table: final return, early and late means with their CIs, area
-    """
-    from sb3_dpg.experiments.plotting import format_text_table
-
-    early = int(table["early_trials"].iloc[0]) if len(table) else 0
-    late = int(table["late_from_trial"].iloc[0]) if len(table) else 0
-    final = int(table["final_trial"].iloc[0]) if len(table) else 0
-    header = (
-        "curve",
-        "seeds",
-        f"final (trial {final})",
-        "95% CI",
-        f"mean, trials 1-{early}",
-        "95% CI",
-        f"mean, trials {late}-{final}",
-        "95% CI",
-        "mean, all",
-    )
-    lines = [
-        (
-            str(row.group),
-            str(row.n_seeds),
-            f"{row.mean:.3f}",
-            f"[{row.ci_low:.3f}, {row.ci_high:.3f}]",
-            f"{row.early_mean:.3f}",
-            f"[{row.early_ci_low:.3f}, {row.early_ci_high:.3f}]",
-            f"{row.late_mean:.3f}",
-            f"[{row.late_ci_low:.3f}, {row.late_ci_high:.3f}]",
-            f"{row.auc_mean:.3f}",
-        )
-        for row in table.itertuples()
-    ]
-    return format_text_table(header, lines)
 
 
 def _distinguish_curves(figure: Figure, n_curves: int) -> None:
@@ -645,7 +594,7 @@ def _reproduce_one(
 ) -> dict[str, Any]:
     import pandas as pd
 
-    from sb3_dpg.experiments.plotting import REFERENCE_LEVELS, plot_learning_curves
+    from sb3_dpg.experiments.plotting import REFERENCE_LEVELS, curve_summary_table, format_curve_summary, plot_learning_curves
     from sb3_dpg.experiments.results import load_results
 
     start = time.perf_counter()
@@ -662,9 +611,21 @@ def _reproduce_one(
     reused = 0 if force or not share_runs else reuse_sibling_runs(specs, out_dir)
     if reused:
         print(f"  {reused} finished run(s) copied from sibling results directories of {out_dir.parent}", flush=True)
-    progress = _Progress(recipe.figure)
-    sweep = run_sweep(specs, out_dir, n_workers=workers, resume=not force, on_outcome=progress)
-    failed = sweep.failed + sweep.not_retried
+    sweep = run_sweep(specs, out_dir, n_workers=workers, resume=not force, on_outcome=ProgressPrinter(every_run=False))
+    outcome: dict[str, Any] = {
+        "figure": recipe.figure,
+        "out_dir": out_dir,
+        "results": None,
+        "png": None,
+        "summary": None,
+        "runs": len(specs),
+        "completed": len(sweep.completed),
+        "resumed": len(sweep.skipped),
+        "copied": reused,
+        "failed": len(sweep.failed) + len(sweep.not_retried),
+        "seeds": n_seeds,
+        "trials": n_trials,
+    }
     # Only this recipe's runs (the sweep's own results.csv holds every run ever planned in out_dir),
     # labelled as this recipe labels them (a resumed or copied run keeps the label it ran under).
     frames = [
@@ -673,7 +634,9 @@ def _reproduce_one(
         if run_file(out_dir, spec.run_id).is_file()
     ]
     if not frames:
-        raise RuntimeError(f"Figure {recipe.figure}: every run failed; tracebacks in {out_dir / 'failures'}")
+        report_failures(sweep)
+        print(f"Figure {recipe.figure}: every run failed, nothing to plot", file=sys.stderr, flush=True)
+        return {**outcome, "wall_time": time.perf_counter() - start}
     results = pd.concat(frames, ignore_index=True)
     results_path = out_dir / COMBINED_CSV
     results.to_csv(results_path, index=False)
@@ -684,36 +647,21 @@ def _reproduce_one(
     if not recipe.sweep:
         _distinguish_curves(plot, len(recipe.curves))
     plot.savefig(png_path, format="png")
-    table = summarise(results, trials=n_trials)
+    table = curve_summary_table(results, trials=n_trials)
     summary_path = out_dir / SUMMARY_CSV
     table.to_csv(summary_path, index=False)
     wall_time = time.perf_counter() - start
     print("Final greedy discounted return (mean, 95% bootstrap CI over seeds):")
-    print(format_figure_summary(table))
+    print(format_curve_summary(table))
     for label, value in references.items():
         print(f"  reference: {label} = {value:g}")
     print(
-        f"Figure {recipe.figure}: {wall_time:.1f} s wall time ({len(sweep.completed)} run(s) done, "
-        f"{len(sweep.skipped)} resumed, {len(failed)} failed); {png_path}, {summary_path}",
+        f"Figure {recipe.figure}: {wall_time:.1f} s wall time ({outcome['completed']} run(s) done, "
+        f"{outcome['resumed']} resumed, {outcome['failed']} failed); {png_path}, {summary_path}",
         flush=True,
     )
-    if failed:
-        print(f"Figure {recipe.figure}: {len(failed)} run(s) failed; tracebacks in {out_dir / 'failures'}", file=sys.stderr)
-    return {
-        "figure": recipe.figure,
-        "out_dir": out_dir,
-        "results": results_path,
-        "png": png_path,
-        "summary": summary_path,
-        "wall_time": wall_time,
-        "runs": len(specs),
-        "completed": len(sweep.completed),
-        "resumed": len(sweep.skipped),
-        "copied": reused,
-        "failed": len(failed),
-        "seeds": n_seeds,
-        "trials": n_trials,
-    }
+    report_failures(sweep)
+    return {**outcome, "results": results_path, "png": png_path, "summary": summary_path, "wall_time": wall_time}
 
 
 def reproduce(
@@ -740,9 +688,9 @@ def reproduce(
         implies no ``share_runs``
     :param share_runs: first copy finished runs of the recipe from the results directories beside
         ``out_dir`` (see :func:`reuse_sibling_runs`)
-    :return: for one figure: ``figure, out_dir, results, png, summary`` (paths), ``wall_time``
-        (seconds), ``runs, completed, resumed, copied, failed, seeds, trials``; for ``"all"``: figure id →
-        that dict, and ``"wall_time"`` → the total
+    :return: for one figure: ``figure, out_dir, results, png, summary`` (paths; ``None`` when every
+        run failed), ``wall_time`` (seconds), ``runs, completed, resumed, copied, failed, seeds, trials``;
+        for ``"all"``: figure id → that dict, and ``"wall_time"`` → the total (see :func:`failed_runs`)
     """
     if seeds is not None and int(seeds) < 1:
         raise ValueError(f"seeds must be >= 1, got {seeds}")
@@ -761,3 +709,13 @@ def reproduce(
     print(f"  all: {total:.1f} s")
     outcomes["wall_time"] = total
     return outcomes
+
+
+def failed_runs(outcome: Mapping[str, Any]) -> int:
+    """
+    :param outcome: what :func:`reproduce` returned, for one figure or for ``"all"``
+    :return: the runs that failed (this call's and earlier ones left alone)
+    """
+    if "figure" in outcome:
+        return int(outcome["failed"])
+    return sum(int(value["failed"]) for value in outcome.values() if isinstance(value, Mapping))

@@ -1,10 +1,12 @@
 """
-Learning curves and summary tables across seeds: mean and a 95% bootstrap confidence interval
-per configuration (needs the ``plot`` extra: matplotlib and pandas).
+The statistics of the experiments and their plots: learning curves and summary tables across
+seeds, the mean and a 95% percentile-bootstrap confidence interval per configuration (the summary
+tables need pandas and the plots matplotlib: the ``plot`` extra).
 """
 
 from __future__ import annotations
 
+import math
 import os
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -31,6 +33,11 @@ _REFERENCE_STYLES = ("--", ":", "-.", (0, (5, 1, 1, 1, 1, 1)))
 #: The value a learning curve plots, and its x-axis.
 RETURN_COLUMN = "discounted_return"
 TRIAL_COLUMN = "trial"
+
+#: The early part of a learning curve (a fraction of the trials) whose mean return measures speed.
+EARLY_FRACTION = 0.25
+#: The late part (a fraction of the trials) whose mean return is the level a curve settles at.
+LATE_FRACTION = 0.1
 
 
 def bootstrap_ci(
@@ -254,6 +261,85 @@ def format_summary(table: pd.DataFrame, confidence: float = 0.95) -> str:
             str(row.final_trial),
             f"{row.mean:.3f}",
             f"[{row.ci_low:.3f}, {row.ci_high:.3f}]",
+        )
+        for row in table.itertuples()
+    ]
+    return format_text_table(header, lines)
+
+
+def curve_summary_table(
+    results: pd.DataFrame,
+    trials: int | None = None,
+    early_fraction: float = EARLY_FRACTION,
+    late_fraction: float = LATE_FRACTION,
+) -> pd.DataFrame:
+    """
+    The final-return summary (:func:`summary_table`) with, per curve, the mean return over the
+    first ``early_fraction`` of the trials (speed) and over the last ``late_fraction`` (the level
+    reached, less noisy than the last evaluation alone), each with its bootstrap CI over seeds, and
+    the mean over all trials (the area under the curve).
+
+    :param results: tidy rows of a figure
+    :param trials: the planned trials (default the largest trial in ``results``)
+    :param early_fraction: the early part of the curve
+    :param late_fraction: the late part of the curve
+    :return: one row per curve, in legend order
+    """
+    table = summary_table(results)
+    trials = int(results[TRIAL_COLUMN].max()) if trials is None else int(trials)
+    early_end = max(math.ceil(early_fraction * trials), 1)
+    late_start = min(trials - math.ceil(late_fraction * trials) + 1, trials)
+    returns = results.groupby("run_id")[RETURN_COLUMN]
+    windows = {
+        "early": results[results[TRIAL_COLUMN] <= early_end].groupby("run_id")[RETURN_COLUMN].mean(),
+        "late": results[results[TRIAL_COLUMN] >= late_start].groupby("run_id")[RETURN_COLUMN].mean(),
+    }
+    config_of_run = results.groupby("run_id")["config"].first()
+    rng = np.random.default_rng(0)
+    columns: dict[str, list[float]] = {f"{name}_{part}": [] for name in windows for part in ("mean", "ci_low", "ci_high")}
+    area = []
+    for group in table["group"]:
+        runs = config_of_run.index[config_of_run == group]
+        for name, per_run in windows.items():
+            values = per_run.reindex(runs).dropna().to_numpy()
+            low, high = bootstrap_ci(values, rng=rng) if values.size else (np.nan, np.nan)
+            columns[f"{name}_mean"].append(float(values.mean()) if values.size else np.nan)
+            columns[f"{name}_ci_low"].append(low)
+            columns[f"{name}_ci_high"].append(high)
+        area.append(float(returns.mean().reindex(runs).mean()))
+    return table.assign(early_trials=early_end, late_from_trial=late_start, **columns, auc_mean=area)
+
+
+def format_curve_summary(table: pd.DataFrame) -> str:
+    """
+    :param table: the output of :func:`curve_summary_table`
+    :return: an aligned plain-text table: final return, early and late means with their CIs, area
+    """
+    early = int(table["early_trials"].iloc[0]) if len(table) else 0
+    late = int(table["late_from_trial"].iloc[0]) if len(table) else 0
+    final = int(table["final_trial"].iloc[0]) if len(table) else 0
+    header = (
+        "curve",
+        "seeds",
+        f"final (trial {final})",
+        "95% CI",
+        f"mean, trials 1-{early}",
+        "95% CI",
+        f"mean, trials {late}-{final}",
+        "95% CI",
+        "mean, all",
+    )
+    lines = [
+        (
+            str(row.group),
+            str(row.n_seeds),
+            f"{row.mean:.3f}",
+            f"[{row.ci_low:.3f}, {row.ci_high:.3f}]",
+            f"{row.early_mean:.3f}",
+            f"[{row.early_ci_low:.3f}, {row.early_ci_high:.3f}]",
+            f"{row.late_mean:.3f}",
+            f"[{row.late_ci_low:.3f}, {row.late_ci_high:.3f}]",
+            f"{row.auc_mean:.3f}",
         )
         for row in table.itertuples()
     ]

@@ -26,6 +26,8 @@ MODELS_DIR = "models"
 MONITOR_DIR = "monitor"
 COMBINED_CSV = "results.csv"
 MANIFEST = "sweep.json"
+#: The final-return summary written beside a plot (``sb3-dpg train``, ``sweep``, ``plot``, ``reproduce``).
+SUMMARY_CSV = "summary.csv"
 
 
 def flatten_params(params: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:

@@ -4,7 +4,8 @@ Run RL Baselines3 Zoo (``rl_zoo3``) with the sb3-dpg algorithms.
 rl_zoo3 has no plugin hook for algorithms: ``train.py`` and ``enjoy.py`` fix the choices of
 ``--algo`` from ``rl_zoo3.utils.ALGOS`` when they parse the command line, before the
 ``--gym-packages`` modules are imported. So ``python -m rl_zoo3.train --algo ndpg`` cannot work,
-and this module is a thin entry point instead: it registers the eight algorithms (``dpg``,
+and this module is a thin entry point instead (``sb3-dpg zoo``, also ``sb3-dpg-zoo`` and
+``python -m sb3_dpg.experiments.rl_zoo3_plugin``): it registers the eight algorithms (``dpg``,
 ``ndpg``, ``adpg``, ``andpg``, ``spg``, ``nspg``, ``aspg``, ``anspg``) in ``ALGOS``, their Optuna
 samplers in ``HYPERPARAMS_SAMPLER`` and converters in ``HYPERPARAMS_CONVERTER``, points
 ``--conf-file`` at the shipped ``sb3_dpg/zoo_configs/<algo>.yml`` when none is given, and then runs
@@ -12,15 +13,15 @@ rl_zoo3's own script with the rest of the command line unchanged. Importing ``sb
 the thesis's environments, so ``--gym-packages`` is not needed either::
 
     # train (logs/<algo>/<env>_<n>/, with rl-zoo's EvalCallback, Monitor logs and config.yml)
-    python -m sb3_dpg.experiments.rl_zoo3_plugin train --algo andpg --env GridWorldMDP-v0 -f logs --seed 0
+    sb3-dpg zoo train --algo andpg --env GridWorldMDP-v0 -f logs --seed 0
 
     # tune with rl-zoo's Optuna loop; a journal file makes the study shareable by several workers
-    python -m sb3_dpg.experiments.rl_zoo3_plugin train --algo andpg --env GridWorldMDP-v0 -f logs \\
+    sb3-dpg zoo train --algo andpg --env GridWorldMDP-v0 -f logs \\
         -optimize --n-trials 20 --n-timesteps 10000 --sampler tpe --pruner median \\
         --storage logs/andpg_grid.log --study-name andpg-grid --no-optim-plots
 
     # watch or evaluate a trained agent
-    python -m sb3_dpg.experiments.rl_zoo3_plugin enjoy --algo andpg --env GridWorldMDP-v0 -f logs --no-render
+    sb3-dpg zoo enjoy --algo andpg --env GridWorldMDP-v0 -f logs --no-render
 
 Any other rl_zoo3 script name (``plot_train``, ``all_plots``, ``plot_from_file``) is passed to
 ``rl_zoo3.cli`` after registration.

@@ -7,7 +7,9 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import difflib
 import hashlib
+import importlib
 import json
 import time
 from collections.abc import Mapping
@@ -21,16 +23,9 @@ from stable_baselines3.common.vec_env import DummyVecEnv
 
 from sb3_dpg import ALGORITHMS, __version__
 from sb3_dpg.common.base_class import LinearPolicyGradient
+from sb3_dpg.common.planning import PROTOCOLS
 from sb3_dpg.experiments.configurations import FIGURE_4_22
 from sb3_dpg.experiments.results import MODELS_DIR, MONITOR_DIR, flatten_params
-
-#: Learning trials of the thesis's protocols (§4): Toy 200, Grid World 500, Cart Pole 1800.
-THESIS_TRIALS: dict[str, int] = {
-    "ToyMDP-v0": 200,
-    "ToyMDPNoBlobs-v0": 200,
-    "GridWorldMDP-v0": 500,
-    "CartPoleMDP-v0": 1800,
-}
 
 #: Columns every row starts with; a parameter of the same name gets a ``param.`` prefix.
 RUN_COLUMNS = ("run_id", "config", "algorithm", "env", "seed", "total_timesteps")
@@ -159,7 +154,7 @@ class RunSpec:
 
     @property
     def config(self) -> str:
-        """:return: the configuration's name (the seed aside): :attr:`label` or the algorithm and params"""
+        """:return: the configuration's name (the seed aside): ``label`` or the algorithm and params"""
         if self.label is not None:
             return self.label
         settings = ", ".join(f"{key}={value}" for key, value in flatten_params(self.params).items())
@@ -214,7 +209,7 @@ class RunResult:
 
     @property
     def fieldnames(self) -> list[str]:
-        """:return: the CSV columns of :attr:`rows`"""
+        """:return: the CSV columns of ``rows``"""
         return [*self.spec.row_prefix(), *EVAL_COLUMNS]
 
     @property
@@ -225,25 +220,38 @@ class RunResult:
 
 def default_total_timesteps(env_id: str, params: Mapping[str, Any] | None = None, n_envs: int = 1) -> int | None:
     """
-    The thesis's budget for its MDPs: :data:`THESIS_TRIALS` trials of one episode (or of
-    ``n_episodes`` episodes, or ``n_steps`` steps per env).
+    The thesis's budget on its MDPs: the trials of :data:`~sb3_dpg.common.planning.PROTOCOLS`
+    (Islam 2015, §3.4), each of one episode, or of ``n_episodes`` episodes or ``n_steps`` steps per env.
 
     :param env_id: the env id
     :param params: the constructor arguments (``n_episodes``/``n_steps`` change the trial length)
     :param n_envs: training environments
     :return: the environment steps, or ``None`` for an env the thesis does not use
     """
-    if env_id not in THESIS_TRIALS:
+    protocol = PROTOCOLS.get(env_id)
+    if protocol is None:
         return None
     params = params or {}
-    if params.get("n_steps") is not None:
-        steps_per_trial = int(params["n_steps"]) * n_envs
-    else:
-        horizon = gym.spec(env_id).max_episode_steps
-        assert horizon is not None
-        # A trial ends once n_episodes episodes have finished; parallel envs finish together.
-        steps_per_trial = max(int(params.get("n_episodes") or 1), n_envs) * horizon
-    return THESIS_TRIALS[env_id] * steps_per_trial
+    return protocol.timesteps(n_envs, params.get("n_episodes"), params.get("n_steps"))
+
+
+def check_env_id(env_id: str) -> None:
+    """
+    Fail early, naming the registered ids that look alike, on an env id Gymnasium does not know.
+
+    :param env_id: a registered id, or ``"module:Env-v0"`` (the module is imported first, as
+        ``gym.make`` does, to register it)
+    """
+    module, _, name = env_id.rpartition(":")
+    try:
+        if module:
+            importlib.import_module(module)
+        gym.spec(name)
+    except (gym.error.Error, ImportError) as error:
+        registered = {key.casefold(): key for key in gym.registry}
+        close = [registered[key] for key in difflib.get_close_matches(name.casefold(), registered, n=3, cutoff=0.6)]
+        hint = f"; did you mean {' or '.join(map(repr, close))}?" if close else ""
+        raise ValueError(f"Unknown env id {env_id!r}{hint} ({error})") from None
 
 
 def make_run_env(spec: RunSpec, monitor_path: str | Path | None = None) -> DummyVecEnv:

@@ -17,6 +17,7 @@ import dataclasses
 import itertools
 import json
 import os
+import sys
 import time
 import traceback
 from collections.abc import Callable, Iterator, Mapping, Sequence
@@ -33,7 +34,15 @@ from sb3_dpg.experiments.results import (
     write_rows,
     write_text,
 )
-from sb3_dpg.experiments.runner import RunSpec, canonical_name, default_total_timesteps, merge_params, run
+from sb3_dpg.experiments.runner import (
+    RunResult,
+    RunSpec,
+    canonical_name,
+    check_env_id,
+    default_total_timesteps,
+    merge_params,
+    run,
+)
 
 BACKENDS = ("local", "dask")
 
@@ -98,7 +107,7 @@ def grid_specs(
     n_envs: int = 1,
 ) -> list[RunSpec]:
     """
-    Every (algorithm, grid point, seed) as a :class:`RunSpec`, seeds innermost.
+    Every (algorithm, grid point, seed) as a :class:`~sb3_dpg.experiments.runner.RunSpec`, seeds innermost.
 
     :param algorithms: one or more ``ALGORITHMS`` keys or Figure 4-22 labels
     :param env_id: the env id
@@ -115,6 +124,7 @@ def grid_specs(
     seed_list = list(range(seeds)) if isinstance(seeds, int) else [int(seed) for seed in seeds]
     if not names or not seed_list:
         raise ValueError("A sweep needs at least one algorithm and one seed")
+    check_env_id(env_id)
     grid = dict(grid or {})
     specs = []
     for name in names:
@@ -151,27 +161,34 @@ class RunTask:
 @dataclasses.dataclass
 class RunOutcome:
     """
-    What a worker sends back: the rows of a finished run, or the traceback of a failed one.
+    What a worker sends back: the result of a finished run, or the traceback of a failed one.
 
     :param spec: the run
-    :param status: ``"completed"`` or ``"failed"``
-    :param rows: tidy rows (empty on failure)
-    :param fieldnames: their columns
-    :param duration: wall-clock seconds
+    :param result: its rows and paths; ``None`` when it failed
+    :param duration: wall-clock seconds of the attempt
     :param error: the traceback of a failure
     """
 
     spec: RunSpec
-    status: str
-    rows: list[dict[str, Any]]
-    fieldnames: list[str]
+    result: RunResult | None
     duration: float
     error: str | None = None
 
     @property
-    def final_return(self) -> float | None:
-        """:return: the last greedy discounted return, or ``None``"""
-        return self.rows[-1]["discounted_return"] if self.rows else None
+    def status(self) -> str:
+        """:return: ``"completed"`` or ``"failed"``"""
+        return "failed" if self.result is None else "completed"
+
+    def describe(self) -> str:
+        """:return: one line: the run, and its final greedy return or the last line of its traceback"""
+        spec = self.spec
+        where = f"{spec.config} seed={spec.seed} ({spec.run_id})"
+        if self.result is None:
+            last_line = (self.error or "").strip().splitlines()[-1:] or ["unknown error"]
+            return f"{where}: FAILED: {last_line[0]}"
+        final = self.result.final_return
+        final_text = "no evaluations" if final is None else f"final return {final:.3f}"
+        return f"{where}: {final_text} in {self.duration:.1f} s"
 
 
 def execute(task: RunTask) -> RunOutcome:
@@ -191,8 +208,40 @@ def execute(task: RunTask) -> RunOutcome:
             progress_bar=task.progress_bar,
         )
     except Exception:
-        return RunOutcome(task.spec, "failed", [], [], time.perf_counter() - start, traceback.format_exc())
-    return RunOutcome(task.spec, "completed", result.rows, result.fieldnames, result.duration)
+        return RunOutcome(task.spec, None, time.perf_counter() - start, traceback.format_exc())
+    return RunOutcome(task.spec, result, time.perf_counter() - start)
+
+
+class ProgressPrinter:
+    """
+    The ``on_outcome`` callback of :func:`run_sweep` that the command line uses: a failed run is
+    printed at once with the last line of its traceback, a finished one with its final return, or
+    (``every_run=False``, for long figures) only a count about every tenth of the runs.
+
+    :param every_run: print a line for every finished run
+    """
+
+    def __init__(self, every_run: bool = True) -> None:
+        self.every_run = every_run
+        self.start = time.perf_counter()
+
+    def __call__(self, outcome: RunOutcome, done: int, total: int) -> None:
+        if self.every_run or outcome.result is None:
+            print(f"[{done}/{total}] {outcome.describe()}", flush=True)
+        if not self.every_run and (done == total or done % max(total // 10, 1) == 0):
+            print(f"[{done}/{total}] runs done, {time.perf_counter() - self.start:.0f} s", flush=True)
+
+
+def report_failures(result: SweepResult) -> int:
+    """
+    :param result: what :func:`run_sweep` did
+    :return: the number of runs that failed in this call or before (printed to stderr with where
+        their tracebacks are)
+    """
+    failures = len(result.failed) + len(result.not_retried)
+    if failures:
+        print(f"{failures} run(s) failed; tracebacks in {result.out_dir / FAILURES_DIR}", file=sys.stderr, flush=True)
+    return failures
 
 
 @dataclasses.dataclass
@@ -270,7 +319,7 @@ def _local_outcomes(tasks: Sequence[RunTask], n_workers: int) -> Iterator[RunOut
             try:
                 yield future.result()
             except Exception:  # the worker process itself died (e.g. out of memory)
-                yield RunOutcome(futures[future].spec, "failed", [], [], 0.0, traceback.format_exc())
+                yield RunOutcome(futures[future].spec, None, 0.0, traceback.format_exc())
     finally:
         pool.shutdown(wait=True, cancel_futures=True)
 
@@ -297,7 +346,7 @@ def _dask_outcomes(tasks: Sequence[RunTask], n_workers: int, scheduler: Any) -> 
             try:
                 yield future.result()
             except Exception:  # the worker was lost
-                yield RunOutcome(by_key[future.key].spec, "failed", [], [], 0.0, traceback.format_exc())
+                yield RunOutcome(by_key[future.key].spec, None, 0.0, traceback.format_exc())
     finally:
         if own_client:
             client.close()
@@ -370,7 +419,7 @@ def run_sweep(
         for outcome in outcomes:
             _record(out_dir, outcome)
             result.outcomes.append(outcome)
-            (result.completed if outcome.status == "completed" else result.failed).append(outcome.spec.run_id)
+            (result.failed if outcome.result is None else result.completed).append(outcome.spec.run_id)
             if on_outcome is not None:
                 on_outcome(outcome, len(result.outcomes), len(tasks))
     finished_files = [run_file(out_dir, run_id) for run_id in manifest]
@@ -382,8 +431,8 @@ def run_sweep(
 
 def _record(out_dir: Path, outcome: RunOutcome) -> None:
     run_id = outcome.spec.run_id
-    if outcome.status == "completed":
-        write_rows(run_file(out_dir, run_id), outcome.rows, outcome.fieldnames)
+    if outcome.result is not None:
+        write_rows(run_file(out_dir, run_id), outcome.result.rows, outcome.result.fieldnames)
         failure_file(out_dir, run_id).unlink(missing_ok=True)
     else:
         spec_text = json.dumps(outcome.spec.to_dict(), indent=1, ensure_ascii=False)

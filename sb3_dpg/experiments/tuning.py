@@ -6,32 +6,31 @@ The samplers here are the ones :mod:`sb3_dpg.experiments.rl_zoo3_plugin` registe
 the step rule's parameters (``a``, ``b`` of ``a/(t+b)``, Matsubara's ``c``, momentum, ...), the
 exploration (``σ_β`` for DPG, ``σ_π`` for SPG), the critic's ridge ``λ`` and forgetting ``κ``, and
 the episodes per trial. The discount ``γ`` is not searched: it defines the objective, the greedy
-policy's discounted return (SPEC §1).
+policy's discounted return (Islam 2015, §3.4).
 
 A study lives in shared storage, so any number of worker processes can work on it at once: a
 ``.log`` path is an Optuna journal file (``JournalStorage(JournalFileBackend(path))``, safe for
 processes on one machine or a shared file system); an ``sqlite:///...`` (or any SQLAlchemy) URL
 is an RDB storage. Start each worker with the same ``--study-name`` and ``--storage`` and its
-own ``--seed``::
+own ``--seed`` (``python -m sb3_dpg.experiments.tuning`` takes the same arguments)::
 
-    python -m sb3_dpg.experiments.tuning --algo andpg --env GridWorldMDP-v0 \\
+    sb3-dpg tune --algo andpg --env GridWorldMDP-v0 \\
         --study-name andpg-grid --storage logs/optuna.log --max-total-trials 40 --seed 1 &
-    python -m sb3_dpg.experiments.tuning --algo andpg --env GridWorldMDP-v0 \\
+    sb3-dpg tune --algo andpg --env GridWorldMDP-v0 \\
         --study-name andpg-grid --storage logs/optuna.log --max-total-trials 40 --seed 2 &
 """
 
 from __future__ import annotations
 
-import argparse
 import inspect
 import math
 import os
 import socket
+import sys
 from collections.abc import Callable, Sequence
 from typing import Any
 
 import optuna
-import yaml
 from optuna.pruners import BasePruner, MedianPruner, NopPruner, SuccessiveHalvingPruner
 from optuna.samplers import BaseSampler, RandomSampler, TPESampler
 from optuna.storages import BaseStorage, JournalStorage, RDBStorage
@@ -53,6 +52,7 @@ STEP_RULE_PARAMS: dict[str, tuple[str, ...]] = {
     "adaptive": ("c", "max_step_norm"),
     "momentum": ("momentum", "b"),
     "nesterov": ("momentum", "b"),
+    "trust_region": ("radius", "decay_trials"),
 }
 
 #: Trial parameters that are constructor arguments as they are.
@@ -97,6 +97,10 @@ def sample_step_rule_params(trial: optuna.Trial, step_rule: str) -> dict[str, An
     elif step_rule in ("momentum", "nesterov"):
         params["momentum"] = trial.suggest_categorical("momentum", [0.9, 0.99, 0.995, 0.999])
         params["b"] = trial.suggest_float("b", 10.0, 1000.0, log=True)
+    elif step_rule == "trust_region":
+        # The RMS change of the mean action per trial, in half-widths of the action box, and its decay.
+        params["radius"] = trial.suggest_float("radius", 0.01, 1.0, log=True)
+        params["decay_trials"] = trial.suggest_float("decay_trials", 1.0, 1000.0, log=True)
     return params
 
 
@@ -268,7 +272,7 @@ def objective(
     model = config.make_model(seed=model_seed, **sampled)
     callback = TrialReportCallback(trial)
     try:
-        model.learn(config.n_timesteps if n_timesteps is None else n_timesteps, callback=callback)
+        model.learn(config.budget(n_timesteps), callback=callback)
     finally:
         assert model.env is not None
         model.env.close()
@@ -418,67 +422,19 @@ def _check_study_target(study: optuna.Study, algorithm: str, env_id: str, step_r
 # --------------------------------------------------------------------------------------------
 
 
-def _parse_hyperparams(items: Sequence[str]) -> dict[str, Any]:
-    # rl-zoo's "-params key:value" syntax; values are YAML (5, 0.3, null, "{a: 1}").
-    parsed = {}
-    for item in items:
-        key, separator, value = item.partition(":")
-        if not separator:
-            raise argparse.ArgumentTypeError(f"Expected key:value, got {item!r}")
-        parsed[key] = yaml.safe_load(value)
-    return parsed
-
-
-def main(argv: Sequence[str] | None = None) -> optuna.Study:
+def main(argv: Sequence[str] | None = None) -> int:
     """
-    Command line of :func:`run_study`; run it in several shells (or as several background jobs)
-    with the same ``--study-name`` and ``--storage`` to tune with several workers.
+    ``python -m sb3_dpg.experiments.tuning ARGUMENTS`` is ``sb3-dpg tune ARGUMENTS``
+    (:mod:`sb3_dpg.experiments.cli`); run it in several shells with the same ``--study-name`` and
+    ``--storage`` to tune with several workers.
 
     :param argv: the arguments (default ``sys.argv[1:]``)
-    :return: the study
+    :return: the exit status
     """
-    parser = argparse.ArgumentParser(description="Tune an sb3-dpg algorithm with Optuna in shared storage")
-    parser.add_argument("--algo", required=True, help="dpg, ndpg, adpg, andpg, spg, nspg, aspg or anspg")
-    parser.add_argument("--env", required=True, help="an env id with an entry in the algorithm's zoo file")
-    parser.add_argument("--study-name", required=True)
-    parser.add_argument("--storage", required=True, help="journal file (*.log) or database URL (sqlite:///tuning.db)")
-    parser.add_argument("--n-trials", type=int, default=None, help="trials run by this worker")
-    parser.add_argument("--max-total-trials", type=int, default=None, help="trials of the whole study, over all workers")
-    parser.add_argument("-n", "--n-timesteps", type=int, default=None, help="budget per trial (default: the zoo entry's)")
-    parser.add_argument("--step-rule", default=None, help="step rule to tune (default: the algorithm's own)")
-    parser.add_argument("--sampler", default="tpe", choices=["tpe", "random"])
-    parser.add_argument("--pruner", default="median", choices=["median", "halving", "none"])
-    parser.add_argument("--n-startup-trials", type=int, default=5)
-    parser.add_argument("--seed", type=int, default=None, help="seed of this worker (give each worker its own)")
-    parser.add_argument("--final-fraction", type=float, default=0.2, help="fraction of the learning curve scored")
-    parser.add_argument("--worker-id", default=None, help="recorded on each trial (default host:pid)")
-    parser.add_argument(
-        "-params", "--hyperparams", nargs="+", default=[], metavar="KEY:VALUE", help="fixed zoo hyperparameters"
-    )
-    args = parser.parse_args(argv)
-    study = run_study(
-        study_name=args.study_name,
-        storage=args.storage,
-        n_trials=args.n_trials,
-        algorithm=args.algo,
-        env_id=args.env,
-        n_timesteps=args.n_timesteps,
-        step_rule=args.step_rule,
-        max_total_trials=args.max_total_trials,
-        sampler=args.sampler,
-        pruner=args.pruner,
-        n_startup_trials=args.n_startup_trials,
-        seed=args.seed,
-        hyperparams_overrides=_parse_hyperparams(args.hyperparams),
-        final_fraction=args.final_fraction,
-        worker_id=args.worker_id,
-    )
-    complete = study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))
-    print(f"Study {study.study_name!r}: {len(complete)} complete trials of {len(study.trials)}")
-    if complete:
-        print(f"Best score {study.best_value:.4f} with {convert_params(study.best_params)}")
-    return study
+    from sb3_dpg.experiments.cli import main as cli_main
+
+    return cli_main(["tune", *(sys.argv[1:] if argv is None else argv)])
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

@@ -5,10 +5,14 @@ The rl-zoo hyperparameter files shipped with sb3-dpg and the models they describ
 entry per environment in RL Baselines3 Zoo's format: ``n_timesteps``, ``policy``, an optional
 ``n_envs`` / ``env_kwargs``, and the algorithm's constructor arguments, with ``policy_kwargs`` as
 the Python expression string rl-zoo evaluates (``"dict(features_kwargs=dict(n_centres=20))"``).
-The files are read with :mod:`importlib.resources`, so they are found in an installed wheel as
-well as in a source checkout. The same files drive ``rl_zoo3`` (see
+The files are read with ``importlib.resources``, so they are found in an installed wheel as
+well as in a source checkout. The same files drive ``rl_zoo3`` (``sb3-dpg zoo train ...``, see
 :mod:`sb3_dpg.experiments.rl_zoo3_plugin`); this module needs no rl_zoo3 and turns an entry into
-constructor arguments exactly as rl-zoo's ``ExperimentManager`` does for these keys::
+constructor arguments exactly as rl-zoo's ``ExperimentManager`` does for these keys.
+
+:func:`load_config` is the one loader of hyperparameter files: the shipped ones, and any YAML file a
+user passes (``sb3-dpg train ... --config my.yml``), in rl-zoo's layout or as a plain mapping of
+constructor arguments::
 
     config = load_config("andpg", "GridWorldMDP-v0")
     model = config.make_model(seed=0)
@@ -19,9 +23,11 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import os
 from importlib import resources
 from typing import TYPE_CHECKING, Any
 
+import gymnasium as gym
 import yaml
 from stable_baselines3.common.env_util import make_vec_env
 
@@ -91,18 +97,45 @@ def available_env_ids(algorithm: str) -> list[str]:
     return list(load_zoo_file(algorithm))
 
 
+def _is_zoo_layout(data: dict[Any, Any]) -> bool:
+    # rl-zoo files are keyed by env id (or "default"); a plain mapping by constructor arguments.
+    return any(key == "default" or key in gym.registry for key in data)
+
+
+def read_hyperparams(path: str | os.PathLike[str], env_id: str) -> dict[str, Any]:
+    """
+    The raw hyperparameters of ``env_id`` in a YAML file of the user's.
+
+    :param path: an rl-zoo style file (``{env_id: {...}}``, with rl-zoo's ``"default"`` entry as the
+        fallback) or a plain mapping of constructor arguments (used for any env)
+    :param env_id: the env whose entry to take
+    :return: a copy of the entry, as written in the file
+    """
+    with open(path, encoding="utf-8") as stream:
+        data = yaml.safe_load(stream) or {}
+    if not isinstance(data, dict):
+        raise ValueError(f"{path} must hold a mapping, got {type(data).__name__}")
+    if not _is_zoo_layout(data):
+        return copy.deepcopy(data)
+    return _entry(data, env_id, str(path))
+
+
+def _entry(entries: dict[str, Any], env_id: str, where: str) -> dict[str, Any]:
+    entry = entries.get(env_id, entries.get("default"))
+    if entry is None:
+        raise KeyError(f"No hyperparameters for {env_id!r} in {where}; the file covers {list(entries)}")
+    if not isinstance(entry, dict):
+        raise ValueError(f"The {env_id!r} entry of {where} must be a mapping, got {type(entry).__name__}")
+    return copy.deepcopy(entry)
+
+
 def load_hyperparams(algorithm: str, env_id: str) -> dict[str, Any]:
     """
     :param algorithm: an algorithm name in any case
     :param env_id: a Gymnasium id with an entry in the file (rl-zoo's ``"default"`` entry is used otherwise, if any)
     :return: a copy of the raw rl-zoo entry, as written in the YAML file
     """
-    entries = load_zoo_file(algorithm)
-    if env_id in entries:
-        return copy.deepcopy(entries[env_id])
-    if "default" in entries:
-        return copy.deepcopy(entries["default"])
-    raise KeyError(f"No hyperparameters for {zoo_name(algorithm)} on {env_id!r}; the file covers {list(entries)}")
+    return _entry(load_zoo_file(algorithm), env_id, f"the shipped {config_file(algorithm).name} of {zoo_name(algorithm)}")
 
 
 @dataclasses.dataclass
@@ -112,7 +145,7 @@ class ZooConfig:
 
     :param algorithm: the rl-zoo algorithm name (lower case)
     :param env_id: the Gymnasium id
-    :param n_timesteps: the training budget in environment steps
+    :param n_timesteps: the training budget in environment steps (``None`` when the file gives none)
     :param n_envs: number of parallel environments
     :param env_kwargs: keyword arguments of ``gym.make``
     :param model_kwargs: the constructor's keyword arguments (``policy`` included), evaluated as rl-zoo does
@@ -120,10 +153,20 @@ class ZooConfig:
 
     algorithm: str
     env_id: str
-    n_timesteps: int
+    n_timesteps: int | None
     n_envs: int = 1
     env_kwargs: dict[str, Any] = dataclasses.field(default_factory=dict)
     model_kwargs: dict[str, Any] = dataclasses.field(default_factory=dict)
+
+    def budget(self, n_timesteps: int | None = None) -> int:
+        """
+        :param n_timesteps: a budget that replaces the file's
+        :return: ``n_timesteps``, or else the file's
+        """
+        budget = self.n_timesteps if n_timesteps is None else n_timesteps
+        if budget is None:
+            raise ValueError(f"The entry for {self.algorithm} on {self.env_id} has no n_timesteps: pass n_timesteps")
+        return int(budget)
 
     @property
     def algorithm_class(self) -> type[LinearPolicyGradient]:
@@ -170,28 +213,32 @@ def hyperparams_to_config(algorithm: str, env_id: str, hyperparams: dict[str, An
     unsupported = sorted(set(hyperparams) & set(UNSUPPORTED_KEYS))
     if unsupported:
         raise ValueError(
-            f"The keys {unsupported} need rl-zoo's ExperimentManager: train through "
-            "`python -m sb3_dpg.experiments.rl_zoo3_plugin train ...` instead"
+            f"The keys {unsupported} need rl-zoo's ExperimentManager: train through `sb3-dpg zoo train ...` instead"
         )
-    if "n_timesteps" not in hyperparams:
-        raise ValueError(f"The entry for {zoo_name(algorithm)} on {env_id} has no n_timesteps")
-    n_timesteps = int(hyperparams.pop("n_timesteps"))
+    n_timesteps = hyperparams.pop("n_timesteps", None)
     n_envs = int(hyperparams.pop("n_envs", 1))
     env_kwargs = hyperparams.pop("env_kwargs", None) or {}
     if "policy_kwargs" in hyperparams:
         hyperparams["policy_kwargs"] = parse_policy_kwargs(hyperparams["policy_kwargs"])
-    return ZooConfig(zoo_name(algorithm), env_id, n_timesteps, n_envs, env_kwargs, hyperparams)
+    budget = None if n_timesteps is None else int(float(n_timesteps))
+    return ZooConfig(zoo_name(algorithm), env_id, budget, n_envs, env_kwargs, hyperparams)
 
 
-def load_config(algorithm: str, env_id: str, **hyperparams_overrides: Any) -> ZooConfig:
+def load_config(
+    algorithm: str, env_id: str, path: str | os.PathLike[str] | None = None, **hyperparams_overrides: Any
+) -> ZooConfig:
     """
+    The one loader of hyperparameter files.
+
     :param algorithm: an algorithm name in any case
-    :param env_id: a Gymnasium id with an entry in the algorithm's file
+    :param env_id: a Gymnasium id with an entry in the file
+    :param path: a YAML file of the user's (see :func:`read_hyperparams`); default the algorithm's
+        shipped ``zoo_configs/<algo>.yml``
     :param hyperparams_overrides: raw rl-zoo hyperparameters that replace the file's, like rl-zoo's
         ``-params`` (e.g. ``n_timesteps=1000``)
     :return: the configuration
     """
-    hyperparams = load_hyperparams(algorithm, env_id)
+    hyperparams = load_hyperparams(algorithm, env_id) if path is None else read_hyperparams(path, env_id)
     hyperparams.update(hyperparams_overrides)
     return hyperparams_to_config(algorithm, env_id, hyperparams)
 
@@ -202,19 +249,22 @@ def train(
     n_timesteps: int | None = None,
     seed: int | None = None,
     verbose: int = 0,
+    path: str | os.PathLike[str] | None = None,
     **overrides: Any,
 ) -> LinearPolicyGradient:
     """
-    Build the model of a shipped configuration and train it.
+    Build the model of a configuration file and train it.
 
     :param algorithm: an algorithm name in any case
-    :param env_id: a Gymnasium id with an entry in the algorithm's file
+    :param env_id: a Gymnasium id with an entry in the file
     :param n_timesteps: the budget (default: the file's ``n_timesteps``)
     :param seed: seed of the model and its environments
     :param verbose: the model's verbosity
+    :param path: the hyperparameter file (default the shipped one, see :func:`load_config`)
     :param overrides: constructor arguments that replace the file's
     :return: the trained model
     """
-    config = load_config(algorithm, env_id)
+    config = load_config(algorithm, env_id, path)
+    budget = config.budget(n_timesteps)
     model = config.make_model(seed=seed, verbose=verbose, **overrides)
-    return model.learn(config.n_timesteps if n_timesteps is None else n_timesteps)
+    return model.learn(budget)

@@ -108,8 +108,25 @@ class ASPG(SPG):
 
     thesis_settings: ClassVar[dict[str, Any]] = {"step_rule": "adaptive", **THESIS_CRITIC}
 
-    def __init__(self, policy: Any = "LinearPolicy", env: Any = None, step_rule: Any = "adaptive", **kwargs: Any) -> None:
-        super().__init__(policy, env, step_rule=step_rule, **{**THESIS_CRITIC, **kwargs})
+    def __init__(
+        self,
+        policy: Any = "LinearPolicy",
+        env: Any = None,
+        step_rule: Any = "adaptive",
+        critic_window: int = 1,
+        critic_forgetting: float = 0.9,
+        critic_reward_centering: bool = False,
+        **kwargs: Any,
+    ) -> None:
+        super().__init__(
+            policy,
+            env,
+            step_rule=step_rule,
+            critic_window=critic_window,
+            critic_forgetting=critic_forgetting,
+            critic_reward_centering=critic_reward_centering,
+            **kwargs,
+        )
 
 
 class ANSPG(SPG):
@@ -123,6 +140,18 @@ class ANSPG(SPG):
         env: Any = None,
         step_rule: Any = "adaptive",
         direction: str = "natural",
+        critic_window: int = 1,
+        critic_forgetting: float = 0.9,
+        critic_reward_centering: bool = False,
         **kwargs: Any,
     ) -> None:
-        super().__init__(policy, env, step_rule=step_rule, direction=direction, **{**THESIS_CRITIC, **kwargs})
+        super().__init__(
+            policy,
+            env,
+            step_rule=step_rule,
+            direction=direction,
+            critic_window=critic_window,
+            critic_forgetting=critic_forgetting,
+            critic_reward_centering=critic_reward_centering,
+            **kwargs,
+        )

@@ -1,0 +1,266 @@
+"""The thesis's procedure as its author's MATLAB code ran it (sb3_dpg.experiments.as_published, sb3_dpg_envs.as_published)."""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+from sb3_dpg import DPG
+from sb3_dpg.common.step_rules import DirectionEstimate, EstimateFn, StepRule, StepUpdate
+from sb3_dpg.experiments import configurations
+from sb3_dpg.experiments.as_published import (
+    CART_POLE,
+    CART_POLE_4_24,
+    GRID_WORLD,
+    GRID_WORLD_4_23,
+    SWITCHES,
+    TOY,
+    TOY_4_22,
+    AsPublishedDPG,
+    AsPublishedSPG,
+    AuthorAdaptiveStep,
+    BlockUniformNoise,
+    KernelFeatures,
+    NesterovCheckMomentum,
+    Procedure,
+    Run,
+    author_step_rule,
+    build_model,
+    make_model,
+    next_row_td,
+    reference_levels,
+)
+from sb3_dpg_envs.as_published import CartPoleMDPAsPublished, GridWorldMDPAsPublished, ToyMDPAsPublished
+
+RNG = np.random.default_rng
+
+
+# ------------------------------------------------------------------------------------ environments
+
+
+def test_toy_resets_only_above_four_and_before_the_noise() -> None:
+    mdp = ToyMDPAsPublished(noise_std=0.0)
+    states = np.array([[3.5], [-3.5], [0.2], [3.0]])
+    actions = np.array([[1.0], [-1.0], [5.0], [0.5]])  # 4.5 > 4 resets; -4.5 does not; 5 is clipped to 1
+    next_states, _, _ = mdp.batch_step(states, actions, RNG(0))
+    np.testing.assert_allclose(next_states.ravel(), [0.0, -4.5, 1.2, 3.5])
+    noisy = ToyMDPAsPublished()  # noise 0.02, added after the reset (Toy.m: detTransit, then + noise*randn)
+    after_reset, _, _ = noisy.batch_step(np.array([[3.5]]), np.array([[1.0]]), RNG(1))
+    assert after_reset[0, 0] == pytest.approx(0.02 * RNG(1).standard_normal())
+
+
+def test_toy_rewards_and_start_as_in_toy_m() -> None:
+    mdp = ToyMDPAsPublished()
+    at_zero = math.exp(-3) + 0.3 * math.exp(-1) + 0.2 * math.exp(-2) + 0.2 * math.exp(-3)
+    at_three = 1.0 + 0.3 * math.exp(-2) + 0.2 * math.exp(-1) + 0.2 * math.exp(-6)
+    np.testing.assert_allclose(mdp.reward(np.array([[0.0], [3.0]]), np.zeros((2, 1))), [at_zero, at_three])
+    no_blobs = gym.make("ToyMDPNoBlobsAsPublished-v0").unwrapped
+    assert no_blobs.reward(np.array([[0.0]]), np.zeros((1, 1)))[0] == pytest.approx(math.exp(-3))
+    starts = mdp.sample_initial_states(1000, RNG(2))
+    np.testing.assert_array_equal(starts, 0.1 * RNG(2).standard_normal((1000, 1)))  # 0.1*randn(1), not clipped
+
+
+def test_reference_levels_of_the_code_s_toy_mdp() -> None:
+    levels = reference_levels(TOY)
+    # With the code's blob weights, never moving and sitting on the -3 blob are worth the same.
+    assert levels == {"start (θ = 0)": 3.59, "−3 blob": 3.58, "optimum": 18.36}
+    assert reference_levels("ToyMDPNoBlobsAsPublished-v0")["optimum"] == 15.78
+
+
+@pytest.mark.parametrize(
+    ("action", "move"),
+    [
+        (0.0, (0, 1)),
+        (1.0, (0, 1)),
+        (1.5, (0, -1)),
+        (2.0, (0, -1)),
+        (2.5, (1, 0)),
+        (3.5, (-1, 0)),
+        (4.5, (0, 0)),
+        (-0.5, (0, 0)),
+        (7.0, (0, 0)),
+    ],
+)
+def test_grid_world_moves_of_the_code(action: float, move: tuple[int, int]) -> None:
+    mdp = GridWorldMDPAsPublished(noise_std=0.0)
+    next_states, _, _ = mdp.batch_step(np.array([[2.0, 2.0]]), np.array([[action]]), RNG(0))
+    np.testing.assert_allclose(next_states[0], np.array([2.0, 2.0]) + move)
+
+
+def test_grid_world_box_reset_start_and_reward() -> None:
+    mdp = GridWorldMDPAsPublished(noise_std=0.0)
+    next_states, _, _ = mdp.batch_step(np.array([[3.5, 0.3], [0.5, 3.6]]), np.array([[2.5], [0.5]]), RNG(0))
+    np.testing.assert_array_equal(next_states, np.zeros((2, 2)))  # leaving [0, 4]² resets to (0, 0)
+    starts = mdp.sample_initial_states(5, RNG(3))
+    np.testing.assert_array_equal(starts[:, 0], starts[:, 1])  # [0.1 0.1]*randn(1): one draw
+    rewards = mdp.reward(np.array([[3.0, 3.0], [1.0, 1.0]]), np.zeros((2, 1)))
+    np.testing.assert_allclose(rewards, [1 + 0.4 * math.exp(-4), math.exp(-4) + 0.4])
+
+
+def test_cart_pole_of_the_code() -> None:
+    mdp = CartPoleMDPAsPublished(force_noise=0.0)
+    np.testing.assert_allclose(mdp.sample_initial_states(2, RNG(0)), [[-math.pi, 0.0]] * 2)
+    theta, speed, force = 0.3, 1.0, 60.0  # clipped to 50
+    alpha = 1 / 10
+    acceleration = (
+        9.8 * math.sin(theta) - alpha * 2 * 0.5 * speed**2 * math.sin(2 * theta) - alpha * math.cos(theta) * 50
+    ) / (4 * 0.5 / 3 - alpha * 2 * 0.5 * math.cos(theta) ** 2)
+    next_states, rewards, _ = mdp.batch_step(np.array([[theta, speed]]), np.array([[force]]), RNG(0))
+    np.testing.assert_allclose(next_states[0], [theta + 0.1 * speed, speed + 0.1 * acceleration])
+    assert rewards[0] == pytest.approx(0.5 * (1 + math.cos(theta)))
+    fast, _, _ = mdp.batch_step(np.array([[0.0, 30.0]]), np.array([[0.0]]), RNG(0))
+    assert fast[0, 1] == pytest.approx(30.0)  # no speed limit
+    noisy = CartPoleMDPAsPublished()
+    forces = noisy.forces(np.full((1000, 1), 100.0), RNG(4))
+    assert forces.min() >= 40.0 and forces.max() <= 60.0 and forces.std() > 5.0  # clip to 50, then U[-10, 10]
+
+
+# ------------------------------------------------------------------------------ pieces of the code
+
+
+def test_uniform_noise_is_one_sided() -> None:
+    rows = BlockUniformNoise(0).rows((1, 1), 0.4)
+    values = np.array([next(rows)[0, 0] for _ in range(4000)])
+    assert values.min() >= 0.0 and values.max() < 0.4
+    assert values.mean() == pytest.approx(0.2, abs=0.01)
+
+
+def test_the_behaviour_actions_of_a_trial_carry_the_uniform_noise() -> None:
+    model = AsPublishedDPG("ToyMDP-v0", procedure=Procedure(noise="uniform"), behaviour_std=0.3, seed=0)
+    model.learn(20)
+    batch = model._trial_buffer.batch(model.policy.value_features)
+    offsets = batch.actions - batch.behaviour_mean
+    assert offsets.min() >= 0.0 and offsets.max() < 0.3
+
+
+def test_width_zero_features_vanish() -> None:
+    features = KernelFeatures(np.array([[-1.0], [2.0]]), 0.0)
+    np.testing.assert_array_equal(features(np.array([[0.5], [2.1]])), np.zeros((2, 2)))
+    wrapped = KernelFeatures(np.array([[math.pi - 0.1, 0.0]]), [1.0, 2.0], {0: 2 * math.pi})
+    # Cart Pole's distance: the angle the short way round, the speed halved (CartPole.m).
+    assert wrapped(np.array([[-math.pi + 0.1, 2.0]]))[0, 0] == pytest.approx(math.exp(-(0.2**2 + 2.0**2 / 4) / 2))
+
+
+def test_next_row_td_as_td_m() -> None:
+    features = np.array([[1.0, 0.0], [0.5, 1.0], [0.0, 2.0]])
+    rewards = np.array([1.0, 0.0, 2.0])
+    successor = np.array([[0.5, 1.0], [0.0, 2.0], [1.0, 1.0]])  # the next row; the last is ones
+    A = features.T @ (features - 0.98 * successor) + 1e-5 * np.eye(2)
+    np.testing.assert_allclose(next_row_td(features, rewards), np.linalg.solve(A, features.T @ rewards))
+
+
+def test_author_adaptive_step_follows_the_sign_of_gtd() -> None:
+    rule = AuthorAdaptiveStep(c=2.0)
+    g, w = np.array([1.0, 0.0]), np.array([-1.0, 1.0])  # gᵀw = -1: the step goes against w
+    update = rule.step(np.zeros(2), lambda theta: DirectionEstimate(g, w))
+    np.testing.assert_allclose(update.delta, 2.0 / math.sqrt(2) * w / -1.0)  # p = t + 1 = 2
+
+
+def test_nesterov_check_counts_the_velocity_twice() -> None:
+    rule = NesterovCheckMomentum(author_step_rule("decay", 1.0, 0.0).schedule, momentum=0.5)
+    first = rule.step(np.zeros(1), lambda theta: DirectionEstimate(np.ones(1), np.ones(1)))
+    second = rule.step(first.delta, lambda theta: DirectionEstimate(np.ones(1), np.ones(1)))
+    v1 = 1 / 2  # α = 1/(p + b) with p = 2
+    np.testing.assert_allclose(first.delta, [v1])
+    np.testing.assert_allclose(second.delta, [0.5 * v1 + (0.5 * v1 + 1 / 3)])
+
+
+class _Push(StepRule):
+    """A fixed step, whatever the estimate."""
+
+    def __init__(self, delta: np.ndarray) -> None:
+        super().__init__()
+        self.delta = delta
+
+    def _step(self, theta: np.ndarray, estimate_at: EstimateFn) -> StepUpdate:
+        return StepUpdate(self.delta.copy(), 1.0, estimate_at(theta))
+
+
+def test_rejection_keeps_theta_when_the_estimate_falls() -> None:
+    procedure = Procedure().switched("rejection", "evaluation")
+    n = 20
+    # θ = -5 on every feature drives the Toy chain left, away from every reward: its estimate is lower.
+    model = AsPublishedDPG("ToyMDP-v0", procedure=procedure, step_rule=_Push(np.full(n, -5.0)), seed=0)
+    model.learn(20 * 3)
+    np.testing.assert_array_equal(model.policy.theta, np.zeros(n))
+    assert model.n_rejected == 3
+    # The plotted points are the kept estimates of θ = 0 (the start level), not of the rejected θ.
+    assert all(4.3 < entry["discounted_return"] < 5.6 for entry in model.eval_history)
+    kept = AsPublishedDPG("ToyMDP-v0", procedure=procedure, step_rule=_Push(np.full(n, 0.05)), seed=0).learn(20)
+    assert kept.n_rejected == 0 and np.all(kept.policy.theta == 0.05)
+
+
+def test_sigma_zero_stays_flat_as_published() -> None:
+    model = make_model("DPG σ=0", TOY, seed=0)
+    theta0 = model.policy.theta.copy()
+    assert np.any(theta0)  # θ₀ ~ U[-0.1, 0.1]
+    model.learn(20 * 20)
+    np.testing.assert_array_equal(model.policy.theta, theta0)  # width σ = 0: φ ≡ 0, so g = 0
+    returns = [entry["discounted_return"] for entry in model.eval_history]
+    assert len(returns) == 21 and max(returns) - min(returns) < 0.5
+    assert np.mean(returns) == pytest.approx(3.59, abs=0.2)  # the start level, which is the -3 blob's
+
+
+def test_the_author_estimator_learns_with_exploration() -> None:
+    model = make_model("DPG", TOY, seed=1).learn(20 * 30)
+    returns = [entry["discounted_return"] for entry in model.eval_history]
+    assert returns[-1] > returns[0] + 3.0
+    assert all(later >= earlier - 1.0 for earlier, later in itertools.pairwise(returns))  # nearly monotone
+
+
+def test_the_corrected_procedure_is_the_project_s_dpg() -> None:
+    kwargs = dict(seed=3, policy_kwargs={"features_kwargs": {"n_centres": 20}})
+    ours = AsPublishedDPG("ToyMDP-v0", procedure=Procedure(), **kwargs).learn(20 * 10)
+    reference = DPG("ToyMDP-v0", **kwargs).learn(20 * 10)
+    np.testing.assert_array_equal(ours.policy.theta, reference.policy.theta)
+    assert ours.eval_history == reference.eval_history
+
+
+def test_procedure_switches() -> None:
+    published = Procedure.published()
+    assert Procedure().switched(*SWITCHES) == published
+    assert published.reverted(*SWITCHES) == Procedure()
+    assert Procedure().switched("noise") == Procedure(noise="uniform")
+    with pytest.raises(ValueError, match="Unknown switches"):
+        Procedure().switched("colour")
+
+
+@pytest.mark.parametrize("label", list(configurations.FIGURE_4_22))
+def test_make_model_builds_every_figure_4_22_label(label: str) -> None:
+    config = TOY_4_22[label]
+    model = make_model(label, config.env_id, seed=0)
+    assert isinstance(model, AsPublishedSPG if config.family == "SPG" else AsPublishedDPG)
+    assert model.direction == config.direction
+    assert model.behaviour_scale == config.sigma
+    assert model.procedure.rejection == (label != "DPG Nesterov")
+    assert model.policy.feature_map.n_features == 25
+    model.learn(20)
+
+
+def test_make_model_on_grid_world_and_cart_pole() -> None:
+    for label in GRID_WORLD_4_23:
+        assert make_model(label, GRID_WORLD, seed=0).policy.feature_map.n_features == 25
+    for label in CART_POLE_4_24:
+        assert make_model(label, CART_POLE, seed=0).policy.feature_map.n_features == 100
+    assert make_model("DPG", GRID_WORLD, seed=0).collect_greedy
+    assert make_model("ANDPG", CART_POLE, seed=0).next_row_ridge == 1e-4
+    with pytest.raises(ValueError, match="No as-published configuration"):
+        make_model("SPG", GRID_WORLD)
+
+
+def test_adaptive_vanilla_dpg_ran_on_the_toy_mdp_without_blobs() -> None:
+    assert TOY_4_22["ADPG"].env_id == "ToyMDPNoBlobsAsPublished-v0"
+    assert TOY_4_22["ANDPG"].env_id == TOY
+
+
+def test_runs_build_the_columns() -> None:
+    published = build_model(Run("x", "ADPG", "published", "ToyMDPNoBlobsAsPublished-v0", 0, 1))
+    assert published.procedure == Procedure.published()
+    switched = build_model(Run("x", "ADPG", "corrected+noise,constants", "ToyMDP-v0", 0, 1))
+    assert switched.procedure == Procedure(noise="uniform")
+    assert isinstance(switched.step_rule, AuthorAdaptiveStep) and switched.behaviour_scale == 0.4
+    assert Run("a", "DPG", "published", TOY, 0, 1).run_id == Run("b", "DPG", "published", TOY, 0, 1).run_id

@@ -1,0 +1,165 @@
+"""Tests of the control benchmark (benchmarks/control.py) in its quick mode."""
+
+from __future__ import annotations
+
+import csv
+import importlib.util
+import itertools
+import json
+import math
+import sys
+from pathlib import Path
+from types import ModuleType
+
+import numpy as np
+import pytest
+from stable_baselines3.common.noise import NormalActionNoise
+
+# The benchmark's peers: sb3-contrib (ARS) and rl_zoo3 come with the bench extra.
+pytest.importorskip("sb3_contrib")
+pytest.importorskip("rl_zoo3")
+
+REPOSITORY = Path(__file__).resolve().parent.parent
+
+
+def _load_control() -> ModuleType:
+    spec = importlib.util.spec_from_file_location("control_benchmark", REPOSITORY / "benchmarks" / "control.py")
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module  # dataclasses look their module up by name
+    spec.loader.exec_module(module)
+    return module
+
+
+control = _load_control()
+
+QUICK_ARGS = ["--quick", "--tasks", "LQR1D-v0,ToyMDPLargeReward-v0", "--algos", "NDPG,ARS", "--seeds", "2"]
+
+
+@pytest.fixture(scope="module")
+def quick_run(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict]:
+    out = tmp_path_factory.mktemp("control")
+    return out, control.main([*QUICK_ARGS, "--out", str(out)])
+
+
+def test_quick_run_writes_every_output(quick_run: tuple[Path, dict]) -> None:
+    out, result = quick_run
+    results = out / "control_results"
+    for name in ("results.json", "runs.csv", "curves.csv", "summary.csv"):
+        assert (results / name).is_file(), name
+    assert (out / "BENCHMARKS.md").is_file()
+    for task in ("LQR1D-v0", "ToyMDPLargeReward-v0"):
+        assert (out / "figures" / f"control-{task}.png").stat().st_size > 10_000
+    assert result["meta"]["runs_done"] == 8 and result["meta"]["runs_failed"] == 0
+    assert len(list((results / "runs").rglob("*.json"))) == 8
+
+
+def test_run_records_hold_returns_times_and_curves(quick_run: tuple[Path, dict]) -> None:
+    out, _ = quick_run
+    runs = json.loads((out / "control_results" / "results.json").read_text())["runs"]
+    assert {(run["task"], run["algo"], run["seed"]) for run in runs} == {
+        (task, algo, seed) for task in ("LQR1D-v0", "ToyMDPLargeReward-v0") for algo in ("NDPG", "ARS") for seed in (0, 1)
+    }
+    for run in runs:
+        assert run["budget"] == (control.MIN_BUDGET if run["task"] == "ToyMDPLargeReward-v0" else 500)
+        assert run["timesteps"] >= run["budget"]
+        assert len(run["final_returns"]) == control.QUICK["final_episodes"]
+        assert run["final_return_mean"] == pytest.approx(np.mean(run["final_returns"]))
+        assert run["wall_s"] > 0 and run["cpu_s"] > 0 and run["torch_threads"] == 1
+        curve = run["curve"]
+        assert curve[0]["timesteps"] == 0
+        assert len(curve) == control.QUICK["curve_points"] + 1
+        assert all(later["train_wall_s"] >= earlier["train_wall_s"] for earlier, later in itertools.pairwise(curve))
+        assert run["family"] == ("peer" if run["algo"] == "ARS" else "sb3-dpg")
+
+
+def test_rescaled_returns_are_in_base_units(quick_run: tuple[Path, dict]) -> None:
+    out, _ = quick_run
+    runs = json.loads((out / "control_results" / "results.json").read_text())["runs"]
+    toy = [run for run in runs if run["task"] == "ToyMDPLargeReward-v0"]
+    # A Toy MDP episode is 20 rewards of at most 1 + 3 × 0.4; ×100 they would be in the thousands.
+    assert all(run["reward_factor"] == 100.0 for run in toy)
+    assert all(0 < run["final_return_mean"] <= 20 * 2.2 for run in toy)
+
+
+def test_lqr_gain_error_is_computed(quick_run: tuple[Path, dict]) -> None:
+    out, _ = quick_run
+    runs = json.loads((out / "control_results" / "results.json").read_text())["runs"]
+    lqr = [run for run in runs if run["task"] == "LQR1D-v0"]
+    assert len(lqr) == 4
+    for run in lqr:
+        assert math.isfinite(run["gain_error"]) and run["gain_error"] >= 0
+        assert run["gain_kind"] == ("exact" if run["algo"] == "NDPG" else "fitted")
+        assert run["optimal_gain"] == [[pytest.approx(0.6152512, rel=1e-6)]]
+        expected = abs(run["gain"][0][0] - run["optimal_gain"][0][0]) / abs(run["optimal_gain"][0][0])
+        assert run["gain_error"] == pytest.approx(expected)
+    with (out / "control_results" / "summary.csv").open() as file:
+        summary = {(row["task"], row["algo"]): row for row in csv.DictReader(file)}
+    assert float(summary[("LQR1D-v0", "NDPG")]["gain_error_mean"]) >= 0
+    assert summary[("ToyMDPLargeReward-v0", "ARS")]["gain_error_mean"] == ""
+    assert summary[("LQR1D-v0", "ARS")]["seeds"] == "2"
+
+
+def test_report_has_a_table_per_task(quick_run: tuple[Path, dict]) -> None:
+    out, _ = quick_run
+    text = (out / "BENCHMARKS.md").read_text()
+    assert "## LQR1D-v0" in text and "## ToyMDPLargeReward-v0" in text
+    assert "gain error" in text and "(exact)" in text and "(fitted)" in text
+    assert "rl-zoo default (no entry for LQR1D-v0)" in text
+    assert "figures/control-LQR1D-v0.png" in text
+
+
+def test_rerun_skips_finished_runs(quick_run: tuple[Path, dict]) -> None:
+    out, _ = quick_run
+    files = sorted((out / "control_results" / "runs").rglob("*.json"))
+    before = [path.read_text() for path in files]
+    result = control.main([*QUICK_ARGS, "--out", str(out)])
+    assert result["meta"]["runs_skipped"] == 8 and result["meta"]["runs_done"] == 0
+    assert [path.read_text() for path in files] == before
+
+
+def test_quick_mode_does_not_write_into_the_repository() -> None:
+    args = control.parse_arguments(["--quick", "--tasks", "LQR1D-v0"])
+    assert REPOSITORY not in args.docs_dir.parents and REPOSITORY not in args.results_dir.parents
+    full = control.parse_arguments([])
+    assert full.docs_dir == REPOSITORY / "docs" and full.results_dir == REPOSITORY / "benchmarks" / "control_results"
+
+
+def test_zoo_hyperparameters_and_their_source() -> None:
+    entry, source = control.zoo_entry("TD3", "Pendulum-v1")
+    assert source == "rl-zoo Pendulum-v1" and entry["learning_starts"] == 10000
+    settings = control.peer_settings(entry, action_dim=1)
+    assert isinstance(settings.model_kwargs["action_noise"], NormalActionNoise)
+    assert settings.model_kwargs["policy_kwargs"] == {"net_arch": [400, 300]}
+    assert "noise_std" not in settings.model_kwargs and "n_timesteps" not in settings.model_kwargs
+    assert control.zoo_entry("SAC", "Swimmer-v5")[1] == "rl-zoo Swimmer-v4 (for Swimmer-v5)"
+    assert control.zoo_entry("ARS", "LQR1D-v0")[1] == "rl-zoo default (no entry for LQR1D-v0)"
+    ars = control.peer_settings(control.zoo_entry("ARS", "Pendulum-v1")[0], action_dim=1)
+    assert ars.normalize_kwargs == {"norm_obs": True, "norm_reward": False} and ars.policy == "MlpPolicy"
+
+
+def test_mean_and_student_t_interval() -> None:
+    mean, half_width = control.mean_and_ci([1.0, 2.0, 3.0, 4.0, 5.0])
+    # t_{0.975, 4} = 2.7764; s = √2.5
+    assert mean == 3.0 and half_width == pytest.approx(2.7764451 * np.sqrt(2.5) / np.sqrt(5), rel=1e-6)
+    assert math.isnan(control.mean_and_ci([7.0])[1])
+
+
+def test_task_and_algorithm_selection() -> None:
+    tasks, groups = list(control.TASKS), control.task_groups()
+    assert control.select("lqr,Pendulum-v1", tasks, groups, "task") == ["Pendulum-v1", "LQR1D-v0", "LQR2D-v0", "LQR4D-v0"]
+    assert control.select("peers", control.ALGORITHM_NAMES, control.ALGORITHM_GROUPS, "algorithm") == ["SAC", "TD3", "ARS"]
+    assert len(control.select("all", control.ALGORITHM_NAMES, control.ALGORITHM_GROUPS, "algorithm")) == 11
+    with pytest.raises(SystemExit, match="Unknown task"):
+        control.select("Nope-v0", tasks, groups, "task")
+
+
+@pytest.mark.skipif(not control.mujoco_available(), reason="MuJoCo is not installed (the mujoco extra)")
+def test_quick_run_on_a_mujoco_task(tmp_path: Path) -> None:
+    result = control.main(
+        ["--quick", "--tasks", "InvertedPendulum-v5", "--algos", "NDPG,ARS", "--seeds", "1", "--out", str(tmp_path)]
+    )
+    assert result["meta"]["runs_done"] == 2 and result["meta"]["runs_failed"] == 0
+    runs = json.loads((tmp_path / "control_results" / "results.json").read_text())["runs"]
+    # InvertedPendulum pays +1 per step alive: every episode returns at least 1.
+    assert all(run["final_return_mean"] >= 1 for run in runs)

@@ -1,0 +1,67 @@
+"""The Sphinx site in docs/site: it builds with warnings as errors, and its Python examples run."""
+
+from __future__ import annotations
+
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+REPO_ROOT = Path(__file__).resolve().parents[1]
+SITE = REPO_ROOT / "docs" / "site"
+# Pages whose ```python blocks are complete programs (run in a fresh namespace each, in a scratch folder).
+EXAMPLE_PAGES = (
+    "index.md",
+    "quickstart.md",
+    "algorithms/dpg.md",
+    "algorithms/spg.md",
+    "step_rules.md",
+    "features.md",
+    "environments.md",
+    "experiments.md",
+    "extending.md",
+)
+
+
+def python_blocks(page: str) -> list[str]:
+    """:return: the ```python code blocks of a Markdown page of the site"""
+    return re.findall(r"^```python\n(.*?)^```", (SITE / page).read_text(encoding="utf-8"), re.MULTILINE | re.DOTALL)
+
+
+@pytest.fixture
+def registries():
+    """Restore what the examples register (a schedule, a feature map, an env) after the test."""
+    import gymnasium as gym
+
+    from sb3_dpg.common.features import FEATURE_MAPS
+    from sb3_dpg.common.step_rules import SCHEDULES
+
+    saved = [(registry, dict(registry)) for registry in (SCHEDULES, FEATURE_MAPS, gym.registry)]
+    yield
+    for registry, content in saved:
+        registry.clear()
+        registry.update(content)
+
+
+@pytest.mark.parametrize("page", EXAMPLE_PAGES)
+def test_the_examples_of_a_page_run(page, tmp_path, monkeypatch, registries):
+    blocks = python_blocks(page)
+    assert blocks, f"{page} has no Python example"
+    monkeypatch.chdir(tmp_path)  # the examples save models and results into the working directory
+    for index, block in enumerate(blocks):
+        exec(compile(block, f"{page}, example {index + 1}", "exec"), {"__name__": f"docs_example_{index}"})
+
+
+def test_the_site_builds_without_warnings(tmp_path):
+    pytest.importorskip("sphinx", reason="the docs extra is not installed: pip install -e '.[docs]'")
+    pytest.importorskip("myst_parser", reason="the docs extra is not installed: pip install -e '.[docs]'")
+    pytest.importorskip("furo", reason="the docs extra is not installed: pip install -e '.[docs]'")
+    command = [sys.executable, "-m", "sphinx", "-W", "--keep-going", "-q", "-b", "html", str(SITE), str(tmp_path / "html")]
+    build = subprocess.run(command, cwd=REPO_ROOT, capture_output=True, text=True, timeout=600)
+    assert build.returncode == 0, build.stdout[-5000:] + build.stderr[-5000:]
+    for page in ("index", "algorithms/dpg", "algorithms/spg", "step_rules", "exploration", "extending", "api/common"):
+        assert (tmp_path / "html" / f"{page}.html").is_file(), page
+    api = (tmp_path / "html" / "api" / "common.html").read_text(encoding="utf-8")
+    assert 'id="sb3_dpg.common.planning.plan_trials"' in api  # autodoc read the docstrings
