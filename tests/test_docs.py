@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib.util
 import re
 import subprocess
 import sys
@@ -65,3 +66,14 @@ def test_the_site_builds_without_warnings(tmp_path):
         assert (tmp_path / "html" / f"{page}.html").is_file(), page
     api = (tmp_path / "html" / "api" / "common.html").read_text(encoding="utf-8")
     assert 'id="sb3_dpg.common.planning.plan_trials"' in api  # autodoc read the docstrings
+    defaults = (tmp_path / "html" / "defaults.html").read_text(encoding="utf-8")
+    assert "constructor defaults }}" not in defaults and defaults.count("<tr") == 2 + len(constructor_defaults())
+
+
+def constructor_defaults() -> set[str]:
+    """:return: the constructor arguments the defaults page has a row for (one more for default_decay)"""
+    spec = importlib.util.spec_from_file_location("sb3_dpg_docs_conf", SITE / "conf.py")
+    assert spec is not None and spec.loader is not None
+    conf = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(conf)
+    return {name for cls in conf.sb3_dpg.ALGORITHMS.values() for name in conf.constructor_defaults(cls)}

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import inspect
 import os
 import subprocess
 import sys
@@ -26,7 +25,7 @@ from rl_zoo3.utils import ALGOS
 
 from sb3_dpg import ALGORITHMS, NDPG
 from sb3_dpg.experiments import rl_zoo3_plugin, zoo
-from sb3_dpg.experiments.tuning import STEP_RULE_PARAMS, convert_params
+from sb3_dpg.experiments.tuning import STEP_RULE_PARAMS, convert_params, default_step_rule
 
 ZOO_ALGORITHMS = tuple(name.lower() for name in ALGORITHMS)
 PLUGIN = [sys.executable, "-m", "sb3_dpg.experiments.rl_zoo3_plugin"]
@@ -199,5 +198,5 @@ def test_rl_zoo_optimize_shares_a_journal_study(zoo_runs: dict[str, Path]) -> No
     manager = ExperimentManager(argparse.Namespace(), "ndpg", "ToyMDP-v0", str(folder), verbose=0)
     loaded = manager.load_trial(str(storage), "ndpg-toy", trial_id=1)
     assert loaded == convert_params(study.trials[1].params)
-    step_rule = inspect.signature(NDPG).parameters["step_rule"].default  # the rule the study tunes
+    step_rule = default_step_rule(NDPG)  # the rule the study tunes
     assert loaded["step_rule"] == step_rule and set(loaded["step_rule_kwargs"]) == set(STEP_RULE_PARAMS[step_rule])

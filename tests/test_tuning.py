@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import inspect
 import os
 import subprocess
 import sys
@@ -16,7 +15,7 @@ optuna = pytest.importorskip("optuna")
 
 from optuna.trial import TrialState  # noqa: E402
 
-from sb3_dpg import ALGORITHMS  # noqa: E402
+from sb3_dpg import ALGORITHMS, make_step_rule  # noqa: E402
 from sb3_dpg.experiments import tuning, zoo  # noqa: E402
 from sb3_dpg.experiments.cli import main  # noqa: E402
 
@@ -34,7 +33,9 @@ def test_sampled_hyperparams_build_a_working_model(algorithm: str) -> None:
     trial = ask()
     kwargs = tuning.sample_hyperparams(trial, algorithm)
     assert kwargs == tuning.convert_params(trial.params)
-    default_rule = inspect.signature(ALGORITHMS[algorithm.upper()]).parameters["step_rule"].default
+    cls = ALGORITHMS[algorithm.upper()]
+    default_rule = tuning.default_step_rule(cls)
+    assert type(cls("ToyMDP-v0").step_rule) is type(make_step_rule(default_rule))
     assert kwargs["step_rule"] == default_rule
     assert set(kwargs["step_rule_kwargs"]) == set(tuning.STEP_RULE_PARAMS[default_rule])
     exploration = "policy_std" if "spg" in algorithm else "behaviour_std"

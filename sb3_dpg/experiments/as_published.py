@@ -1977,6 +1977,13 @@ def evaluate_claim(claim: Claim, values: pd.DataFrame, column: str) -> list[dict
             late, lambda m: m["ANDPG"] / optimum["ANDPG"] - max(m[c] / optimum[c] for c in ("DPG", "NDPG", "ADPG"))
         )
         out.append(row("same, as fractions of each MDP's optimum", share, _sign_verdict(share[1], share[2])))
+        # Figure 4-19's comparison, and 'DPG Comparison Results' of the code: the two adaptive curves.
+        pair = bootstrap_statistic(late, lambda m: m["ANDPG"] - m["ADPG"])
+        out.append(row("ANDPG − ADPG (late)", pair, _sign_verdict(pair[1], pair[2])))
+        pair_share = bootstrap_statistic(late, lambda m: m["ANDPG"] / optimum["ANDPG"] - m["ADPG"] / optimum["ADPG"])
+        out.append(
+            row("ANDPG − ADPG, as fractions of each MDP's optimum", pair_share, _sign_verdict(pair_share[1], pair_share[2]))
+        )
         return out
     if claim.number == "3":
         out = []
@@ -2011,7 +2018,8 @@ def ablation(
     Each claim × each column of :data:`ABLATION_COLUMNS` (plus :data:`CLAIM_1_EXTRA_COLUMNS` for
     claim 1; :data:`LONG_CLAIM_COLUMNS` for the Grid World and Cart Pole claims): its statistic
     with a bootstrap 95% interval over seeds and the verdict. Writes ``<out>/ablation-<claims>.csv``
-    and prints a table.
+    and, per curve and column, the early and late means (``<out>/ablation-curves-<claims>.csv``),
+    and prints both.
 
     :param claims: claim numbers
     :param out: the output directory (runs are shared with sibling directories)
@@ -2023,7 +2031,8 @@ def ablation(
     import pandas as pd
 
     start = time.perf_counter()
-    rows = []
+    rows: list[dict[str, Any]] = []
+    levels: list[dict[str, Any]] = []
     for number in claims:
         claim = CLAIMS[str(number)]
         if columns is not None:
@@ -2037,10 +2046,34 @@ def ablation(
         values = _run_values(results, claim.trials)
         for column in claim_columns:
             rows.extend(evaluate_claim(claim, values, column))
+            for curve in claim.curves:
+                mask = (values["column"] == column) & (values["label"] == curve)
+                runs = values[mask]
+                level = bootstrap_statistic({"x": runs["late"].to_numpy(dtype=float)}, lambda means: means["x"])
+                early = float(runs["early"].mean())
+                levels.append(
+                    {
+                        "claim": claim.number,
+                        "column": column,
+                        "curve": curve,
+                        "env": runs["env"].iloc[0],
+                        "early": early,
+                        "late": level[0],
+                        "late_ci_low": level[1],
+                        "late_ci_high": level[2],
+                    }
+                )
     table = pd.DataFrame.from_records(rows)
     Path(out).mkdir(parents=True, exist_ok=True)
     name = "ablation-" + "-".join(str(c) for c in claims) + ".csv"
     table.to_csv(Path(out) / name, index=False)
+    curve_table = pd.DataFrame.from_records(levels).drop_duplicates(["column", "curve"])
+    curve_table.to_csv(Path(out) / name.replace("ablation-", "ablation-curves-"), index=False)
+    curve_lines = [
+        (row.column, row.curve, row.env, f"{row.early:.2f}", f"{row.late:.2f} [{row.late_ci_low:.2f}, {row.late_ci_high:.2f}]")
+        for row in curve_table.itertuples()
+    ]
+    print(_text_table(("column", "curve", "MDP", "early mean", "late mean [95% CI]"), curve_lines))
     lines = [
         (row.claim, row.column, row.statistic, f"{row.value:+.2f}", f"[{row.ci_low:+.2f}, {row.ci_high:+.2f}]", row.verdict)
         for row in table.itertuples()

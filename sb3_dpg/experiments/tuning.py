@@ -4,7 +4,7 @@ Hyperparameter search with Optuna for any sb3-dpg algorithm, with several worker
 The samplers here are the ones :mod:`sb3_dpg.experiments.rl_zoo3_plugin` registers in rl_zoo3's
 ``HYPERPARAMS_SAMPLER``, so ``-optimize`` through rl-zoo and :func:`run_study` search the same space:
 the step rule's parameters (``a``, ``b`` of ``a/(t+b)``, Matsubara's ``c``, momentum, ...), the
-exploration (``σ_β`` for DPG, ``σ_π`` for SPG), the critic's ridge ``λ`` and forgetting ``κ``, and
+exploration (``σ_β`` for DPG, ``σ_π`` for SPG), the critic's ridge ``λ``, window and forgetting ``κ``, and
 the episodes per trial. The discount ``γ`` is not searched: it defines the objective, the greedy
 policy's discounted return (Islam 2015, §3.4).
 
@@ -56,7 +56,7 @@ STEP_RULE_PARAMS: dict[str, tuple[str, ...]] = {
 }
 
 #: Trial parameters that are constructor arguments as they are.
-MODEL_PARAMS = ("behaviour_std", "policy_std", "critic_ridge", "critic_forgetting", "n_episodes")
+MODEL_PARAMS = ("behaviour_std", "policy_std", "critic_ridge", "critic_window", "critic_forgetting", "n_episodes")
 
 #: The study's user attribute naming what it tunes: algorithm, env id and step rule.
 STUDY_TARGET_ATTR = "sb3_dpg_target"
@@ -115,7 +115,7 @@ def sample_params(trial: optuna.Trial, algorithm: str, step_rule: str | None = N
     """
     cls = algorithm_class(algorithm)
     if step_rule is None:
-        step_rule = _default_step_rule(cls)
+        step_rule = default_step_rule(cls)
     params = sample_step_rule_params(trial, step_rule)
     if _is_stochastic(cls):
         params["policy_std"] = trial.suggest_float("policy_std", 0.1, 1.0)
@@ -123,7 +123,13 @@ def sample_params(trial: optuna.Trial, algorithm: str, step_rule: str | None = N
         # σ = 0 leaves DPG's compatible features at zero (no learning), so the range starts above it.
         params["behaviour_std"] = trial.suggest_float("behaviour_std", 0.05, 1.0)
     params["critic_ridge"] = trial.suggest_float("critic_ridge", 1e-4, 1.0, log=True)
-    params["critic_forgetting"] = trial.suggest_float("critic_forgetting", 0.0, 0.99)
+    if "critic_window" in inspect.signature(LinearPolicyGradient.__init__).parameters:
+        # Refitting the last trials' data and carrying their statistics with forgetting exclude each other.
+        params["critic_window"] = trial.suggest_categorical("critic_window", [1, 10])
+        if params["critic_window"] > 1:
+            params["critic_forgetting"] = 0.0
+    if "critic_forgetting" not in params:
+        params["critic_forgetting"] = trial.suggest_float("critic_forgetting", 0.0, 0.99)
     params["n_episodes"] = trial.suggest_categorical("n_episodes", [1, 2, 4])
     return params
 
@@ -147,6 +153,8 @@ def convert_params(params: dict[str, Any]) -> dict[str, Any]:
     kwargs: dict[str, Any] = {"step_rule": step_rule, "step_rule_kwargs": step_rule_kwargs, **params}
     if "n_episodes" in kwargs:
         kwargs["n_steps"] = None  # the two trial lengths exclude each other
+    if kwargs.get("critic_window", 1) > 1:
+        kwargs["critic_forgetting"] = 0.0  # not a trial parameter then (see sample_params)
     return kwargs
 
 
@@ -175,9 +183,12 @@ def make_rl_zoo3_sampler(algorithm: str) -> Callable[[optuna.Trial, int, int, di
     return sample
 
 
-def _default_step_rule(cls: type[LinearPolicyGradient]) -> str:
-    # The A* classes default to Matsubara's adaptive step, the others to a/(t+b); a subclass
-    # that does not name step_rule inherits its parent's default.
+def default_step_rule(cls: type[LinearPolicyGradient]) -> str:
+    """
+    :param cls: an algorithm class
+    :return: the name of the step rule its constructor defaults to (a subclass that does not name
+        ``step_rule`` inherits its parent's default): the rule a study of the class tunes
+    """
     for klass in cls.__mro__:
         parameter = inspect.signature(klass.__init__).parameters.get("step_rule")
         if parameter is not None and isinstance(parameter.default, str):
@@ -381,7 +392,7 @@ def run_study(
     if n_trials is None and max_total_trials is None:
         raise ValueError("Give n_trials (for this worker) or max_total_trials (for the whole study), or both")
     algorithm = zoo_name(algorithm)
-    step_rule = _default_step_rule(algorithm_class(algorithm)) if step_rule is None else step_rule
+    step_rule = default_step_rule(algorithm_class(algorithm)) if step_rule is None else step_rule
     worker_id = default_worker_id() if worker_id is None else worker_id
     study = optuna.create_study(
         study_name=study_name,
