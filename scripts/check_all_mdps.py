@@ -17,9 +17,9 @@ import warnings
 import numpy as np
 
 import sb3_dpg
-from sb3_dpg.experiments.runner import THESIS_TRIALS
+from sb3_dpg.common.planning import PROTOCOLS
 
-ENVS = {"ToyMDP-v0": 20, "GridWorldMDP-v0": 5, "CartPoleMDP-v0": 10}  # RBF centres per dimension (thesis)
+ENVS = ("ToyMDP-v0", "GridWorldMDP-v0", "CartPoleMDP-v0")
 ALGORITHMS = ("DPG", "NDPG", "SPG", "NSPG")
 
 
@@ -30,9 +30,10 @@ def main() -> None:
     args = parser.parse_args()
     warnings.simplefilter("error")
     print(f"{'env':<16} {'algorithm':<6} {'trials':>6} {'first':>8} {'best':>8} {'final':>8}  finite  seconds")
-    for env_id, centres in ENVS.items():
+    for env_id in ENVS:
+        centres = PROTOCOLS[env_id].n_centres
         horizon = sb3_dpg.ALGORITHMS["DPG"](env_id, _init_setup_model=False).env.get_attr("spec")[0].max_episode_steps
-        trials = THESIS_TRIALS[env_id] if args.trials is None else min(args.trials, THESIS_TRIALS[env_id])
+        trials = PROTOCOLS[env_id].trials if args.trials is None else min(args.trials, PROTOCOLS[env_id].trials)
         for name in ALGORITHMS:
             start = time.perf_counter()
             model = sb3_dpg.ALGORITHMS[name](

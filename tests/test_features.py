@@ -1,4 +1,4 @@
-"""Feature maps φ(s) (Islam 2015, §3.1, eq. 3.2-3.3; SPEC §2)."""
+"""Feature maps φ(s) (Islam 2015, §3.1, eq. 3.2-3.3)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The learning loop shared by every estimator, direction and step rule (SPEC §1)."""
+"""The learning loop shared by every estimator, direction and step rule (Islam 2015, §2.5, §3.4)."""
 
 from __future__ import annotations
 
@@ -33,6 +33,7 @@ from sb3_dpg.common.exploration import Exploration, make_exploration
 from sb3_dpg.common.features import check_observation_space
 from sb3_dpg.common.lstd import CriticFit
 from sb3_dpg.common.noise import BlockNormalNoise
+from sb3_dpg.common.planning import plan_trials
 from sb3_dpg.common.policies import LinearPolicy, check_action_space
 from sb3_dpg.common.step_rules import (
     ActionGeometry,
@@ -129,7 +130,8 @@ def _legacy_attributes(path: str | pathlib.Path | io.BufferedIOBase) -> dict[str
         legacy.update(critic_window=1, critic_reward_centering=False)
     if "exploration" not in data:
         behaviour_std = data.get("behaviour_std")
-        legacy.update(exploration=None if behaviour_std is None else make_exploration(behaviour_std), behaviour_std_kwargs=None)
+        exploration = None if behaviour_std is None else make_exploration(behaviour_std)
+        legacy.update(exploration=exploration, behaviour_std_kwargs=None)
     return legacy
 
 
@@ -480,8 +482,6 @@ class LinearPolicyGradient(BaseAlgorithm):
         return self
 
     def _planned_trials(self, timesteps: int) -> int:
-        from sb3_dpg.common.planning import plan_trials  # the lead may hoist this to the module imports
-
         return plan_trials(timesteps, self.n_envs, self.n_episodes, self.n_steps, self._episode_horizon())
 
     def _episode_horizon(self) -> int | None:
@@ -691,7 +691,7 @@ class LinearPolicyGradient(BaseAlgorithm):
 
     def evaluate(self) -> dict[str, float] | None:
         """
-        Evaluate the greedy policy ``μ_θ`` (SPEC §1, step 5), log it and append it to ``eval_history``.
+        Evaluate the greedy policy ``μ_θ`` (the thesis's cumulative reward, §3.4), log it and append it to ``eval_history``.
 
         :return: the evaluation record, or ``None`` without an evaluation env
         """

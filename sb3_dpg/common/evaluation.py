@@ -1,4 +1,4 @@
-"""Greedy-policy evaluation: the thesis's "cumulative reward" (Islam 2015, §3.4; SPEC §1)."""
+"""Greedy-policy evaluation: the thesis's "cumulative reward" (Islam 2015, §3.4)."""
 
 from __future__ import annotations
 
