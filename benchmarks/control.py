@@ -102,6 +102,9 @@ REPOSITORY = Path(__file__).resolve().parent.parent
 
 LINEAR = dict(features="linear")
 LINEAR_NO_BIAS = dict(features="linear", features_kwargs=dict(bias=False))
+PENDULUM_FEATURES = dict(features="rbf", features_kwargs=dict(angle_pairs=[(0, 1)], n_centres=[11, 11]))
+#: A linear gain (no bias) and the LQR's value shape, a quadratic form plus a constant, as the baseline.
+LQR_FEATURES = dict(LINEAR_NO_BIAS, value_features="quadratic", value_features_kwargs=dict(linear_terms=False))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -114,12 +117,15 @@ class Task:
     :param policy_kwargs: the sb3-dpg classes' ``policy_kwargs`` (the feature map); ``{}`` keeps
         the defaults (RBF centres over the observation box)
     :param curve_episodes: evaluation episodes per learning-curve point
+    :param exploration: ``behaviour_std_kwargs`` of the sb3-dpg classes that explore with a behaviour
+        policy (DPG, NDPG): the one learning-rule setting a task may change, and only where the note says why
     """
 
     group: str
     budget: int
     policy_kwargs: dict[str, Any]
     curve_episodes: int = 10
+    exploration: dict[str, Any] | None = None
 
 
 #: The tasks, keyed by env id: the one place where the sb3-dpg feature maps are chosen.
@@ -127,8 +133,14 @@ class Task:
 #: (50k); 20k/50k for the MuJoCo tasks (a fraction of rl-zoo's 1M, to keep the peers affordable);
 #: the thesis's 200 trials (one episode each) for its MDPs; 200 episodes (400 for 4-D) for the LQRs.
 TASKS: dict[str, Task] = {
-    "Pendulum-v1": Task("classic", 20_000, {}),
-    "MountainCarContinuous-v0": Task("classic", 50_000, {}),
+    # The angle from (cos θ, sin θ): an 11 × 11 RBF grid over (θ, θ̇) with wrapped distance.
+    "Pendulum-v1": Task(
+        "classic", 20_000, dict(features="rbf", features_kwargs=dict(angle_pairs=[(0, 1)], n_centres=[11, 11]))
+    ),
+    # Correlated noise (ρ = 0.95): white noise of any width does not swing the car out of the valley.
+    "MountainCarContinuous-v0": Task(
+        "classic", 50_000, dict(features_kwargs=dict(n_centres=5)), exploration=dict(correlation=0.95)
+    ),
     "InvertedPendulum-v5": Task("mujoco", 20_000, LINEAR, curve_episodes=5),  # unbounded observations
     "Swimmer-v5": Task("mujoco", 50_000, LINEAR, curve_episodes=5),
     "ToyMDP-v0": Task("thesis", 4_000, {}),
@@ -143,9 +155,9 @@ TASKS: dict[str, Task] = {
     "CartPoleMDPSmallReward-v0": Task("thesis", 20_000, {}),
     "CartPoleMDPLargeReward-v0": Task("thesis", 20_000, {}),
     "CartPoleMDPWideAction-v0": Task("thesis", 20_000, {}),
-    "LQR1D-v0": Task("lqr", 10_000, LINEAR_NO_BIAS),
-    "LQR2D-v0": Task("lqr", 10_000, LINEAR_NO_BIAS),
-    "LQR4D-v0": Task("lqr", 20_000, LINEAR_NO_BIAS),
+    "LQR1D-v0": Task("lqr", 15_000, LQR_FEATURES),
+    "LQR2D-v0": Task("lqr", 15_000, LQR_FEATURES),
+    "LQR4D-v0": Task("lqr", 20_000, LQR_FEATURES),
 }
 
 PEER_CLASSES: dict[str, type[BaseAlgorithm]] = {"SAC": SAC, "TD3": TD3, "ARS": ARS}
@@ -278,7 +290,7 @@ def peer_settings(entry: dict[str, Any], action_dim: int) -> PeerSettings:
 
 
 def make_sb3_dpg_model(
-    algo_class: type[LinearPolicyGradient], env: VecEnv, policy_kwargs: dict[str, Any], seed: int
+    algo_class: type[LinearPolicyGradient], env: VecEnv, hyperparameters: dict[str, Any], seed: int
 ) -> LinearPolicyGradient:
     """
     An sb3-dpg model with the class's defaults and the task's feature map.
@@ -288,11 +300,12 @@ def make_sb3_dpg_model(
 
     :param algo_class: the sb3-dpg class
     :param env: the training env
-    :param policy_kwargs: the task's ``policy_kwargs`` (:data:`TASKS`)
+    :param hyperparameters: the task's ``policy_kwargs`` and, for the classes that explore with a
+        behaviour policy, its ``behaviour_std_kwargs`` (:data:`TASKS`)
     :param seed: the run's seed
     :return: the model
     """
-    return algo_class(env, policy_kwargs=copy.deepcopy(policy_kwargs), seed=seed, eval_freq=0)
+    return algo_class(env, **copy.deepcopy(hyperparameters), seed=seed, eval_freq=0)
 
 
 def make_peer_model(algo: str, env: VecEnv, settings: PeerSettings, seed: int) -> BaseAlgorithm:
@@ -561,7 +574,10 @@ def plan(
                     hyperparameters, source = zoo_entry(algo, env_id)
                     digest = peer_digest
                 else:
-                    hyperparameters, source, digest = task.policy_kwargs, "sb3-dpg defaults, TASKS features", sb3_dpg_digest
+                    hyperparameters = {"policy_kwargs": task.policy_kwargs}
+                    if task.exploration and SB3_DPG_ALGORITHMS[algo]("ToyMDP-v0", _init_setup_model=False).exploration:
+                        hyperparameters["behaviour_std_kwargs"] = task.exploration
+                    source, digest = "sb3-dpg defaults, TASKS features", sb3_dpg_digest
                 specs.append(
                     RunSpec(
                         task=env_id,

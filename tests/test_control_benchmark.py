@@ -61,7 +61,8 @@ def test_run_records_hold_returns_times_and_curves(quick_run: tuple[Path, dict])
         (task, algo, seed) for task in ("LQR1D-v0", "ToyMDPLargeReward-v0") for algo in ("NDPG", "ARS") for seed in (0, 1)
     }
     for run in runs:
-        assert run["budget"] == (control.MIN_BUDGET if run["task"] == "ToyMDPLargeReward-v0" else 500)
+        scaled = round(control.TASKS[run["task"]].budget * control.QUICK["budget_scale"])
+        assert run["budget"] == max(control.MIN_BUDGET, scaled)
         assert run["timesteps"] >= run["budget"]
         assert len(run["final_returns"]) == control.QUICK["final_episodes"]
         assert run["final_return_mean"] == pytest.approx(np.mean(run["final_returns"]))

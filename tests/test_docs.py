@@ -37,9 +37,9 @@ def registries():
     import gymnasium as gym
 
     from sb3_dpg.common.features import FEATURE_MAPS
-    from sb3_dpg.common.step_rules import SCHEDULES
+    from sb3_dpg.common.step_rules import SCHEDULES, STEP_RULES
 
-    saved = [(registry, dict(registry)) for registry in (SCHEDULES, FEATURE_MAPS, gym.registry)]
+    saved = [(registry, dict(registry)) for registry in (SCHEDULES, STEP_RULES, FEATURE_MAPS, gym.registry)]
     yield
     for registry, content in saved:
         registry.clear()

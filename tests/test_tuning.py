@@ -16,6 +16,7 @@ optuna = pytest.importorskip("optuna")
 from optuna.trial import TrialState  # noqa: E402
 
 from sb3_dpg import ALGORITHMS, make_step_rule  # noqa: E402
+from sb3_dpg.common.exploration import EXPLORATION_RULES  # noqa: E402
 from sb3_dpg.experiments import tuning, zoo  # noqa: E402
 from sb3_dpg.experiments.cli import main  # noqa: E402
 
@@ -62,7 +63,16 @@ def test_sampled_ranges_follow_the_thesis_grids() -> None:
     for _ in range(200):
         params = tuning.sample_params(study.ask(), "dpg", step_rule="decay")
         assert 0.1 <= params["a"] <= 200 and 10 <= params["b"] <= 1000
-        assert 0.05 <= params["behaviour_std"] <= 1.0  # σ = 0 cannot learn, so it is not searched
+        # The exploration rule and its keywords come from the registry; σ = 0 cannot learn, so it is not searched.
+        rule = params["exploration"]
+        assert rule in EXPLORATION_RULES
+        stds = [value for key, value in params.items() if key.startswith(f"{rule}.") and key != f"{rule}.correlation"]
+        assert stds and all(0.0 < value <= 1.0 for value in stds)
+        assert 0.0 <= params[f"{rule}.correlation"] < 1.0
+        kwargs = tuning.convert_params({"step_rule": "decay", **params})
+        assert kwargs["behaviour_std"] == rule and set(kwargs["behaviour_std_kwargs"]) == set(
+            EXPLORATION_RULES[rule].search_space
+        )
     params = tuning.sample_params(ask(), "anspg")  # a study tunes one step rule: a fresh one
     assert 1 / 64 <= params["c"] <= 512 and "behaviour_std" not in params
 

@@ -570,7 +570,59 @@ def _check_positive(name: str, value: float) -> None:
         raise ValueError(f"{name} must be a positive finite number, got {value!r}")
 
 
-STEP_RULES = ("constant", "decay", "modified", "adaptive_initial", "adaptive", "momentum", "nesterov", "trust_region")
+#: Step rules by the name users and rl-zoo files type: a name -> a callable taking the rule's keyword
+#: arguments (a :class:`StepRule` subclass, or a factory). Register a new rule with :func:`register_step_rule`.
+STEP_RULES: dict[str, Callable[..., StepRule]] = {}
+
+
+def register_step_rule(name: str) -> Callable[[Callable[..., StepRule]], Callable[..., StepRule]]:
+    """
+    Register a step rule (a :class:`StepRule` subclass or a factory) under ``name``, so that
+    ``step_rule=name`` with ``step_rule_kwargs`` builds it.
+
+    :param name: the rule's name
+    :return: a decorator that registers and returns its argument
+    """
+
+    def register(rule: Callable[..., StepRule]) -> Callable[..., StepRule]:
+        if name in STEP_RULES:
+            raise ValueError(f"A step rule named {name!r} is already registered")
+        STEP_RULES[name] = rule
+        return rule
+
+    return register
+
+
+def _plain_ascent(schedule: str) -> Callable[..., StepRule]:
+    """:return: a factory of ``Δθ = α_t d`` with the named schedule (its keywords and ``max_step_norm``)"""
+
+    def make(max_step_norm: float | None = None, **kwargs: Any) -> StepRule:
+        return GradientAscent(make_schedule(schedule, **kwargs), max_step_norm)
+
+    make.__doc__ = f"``Δθ = α_t d`` with the {schedule!r} schedule (:data:`SCHEDULES`)."
+    return make
+
+
+def _momentum(rule_class: type[ClassicalMomentum]) -> Callable[..., StepRule]:
+    """:return: a factory of a momentum rule: ``momentum``, ``schedule`` and the schedule's keywords"""
+
+    def make(momentum: float = 0.99, schedule: str = "decay", max_step_norm: float | None = None, **kwargs: Any) -> StepRule:
+        if schedule == "decay":
+            # 1/(t + 1000): the best shared setting of the Toy-MDP sweep (scripts/tune_step_rules.py).
+            kwargs.setdefault("a", 1.0)
+            kwargs.setdefault("b", 1000.0)
+        return rule_class(make_schedule(schedule, **kwargs), momentum=momentum, max_step_norm=max_step_norm)
+
+    make.__doc__ = f"{rule_class.__name__} with a named schedule (default the thesis's ``1/(t + b)``)."
+    return make
+
+
+for _name in ("constant", "decay", "modified", "adaptive_initial"):
+    register_step_rule(_name)(_plain_ascent(_name))
+register_step_rule("adaptive")(AdaptiveStep)
+register_step_rule("momentum")(_momentum(ClassicalMomentum))
+register_step_rule("nesterov")(_momentum(NesterovMomentum))
+register_step_rule("trust_region")(TrustRegionStep)
 
 
 def make_step_rule(step_rule: str | StepRule | StepSchedule | float = "decay", **kwargs: Any) -> StepRule:
@@ -587,15 +639,17 @@ def make_step_rule(step_rule: str | StepRule | StepSchedule | float = "decay", *
     ``"adaptive"``            ``Δθ = (c/√t) d/(gᵀd)``                                ``c``, ``form``
     ``"momentum"``            ``v ← μv + α_t d(θ)``                                  ``momentum``, ``schedule``
     ``"nesterov"``            ``v ← μv + α_t d(θ+μv)``                               ``momentum``, ``schedule``
+    ``"trust_region"``        ``Δθ = ε d/√(dᵀM̂d)``, Newton-limited, box-projected    ``radius``, ``newton``
     ========================  =====================================================  ==================
 
     For momentum and Nesterov, ``schedule`` names a schedule (default ``"decay"`` with ``a=1``,
     ``b=1000``: the thesis's ``1/(t+b)``) and the remaining keywords go to it, e.g.
     ``make_step_rule("nesterov", momentum=0.99, b=100)``. Every rule takes ``max_step_norm``
-    (``"adaptive"`` caps at 0.5 unless given ``None``).
+    (``"adaptive"`` caps at 0.5 unless given ``None``). Rules registered with
+    :func:`register_step_rule` are built by name in the same way.
 
-    :param step_rule: a name above, a :class:`StepRule` (deep-copied), a :class:`StepSchedule`
-        (plain ascent with it) or a float (a constant step size)
+    :param step_rule: a name of :data:`STEP_RULES`, a :class:`StepRule` (deep-copied), a
+        :class:`StepSchedule` (plain ascent with it) or a float (a constant step size)
     :param kwargs: the rule's keyword arguments
     :return: a fresh step rule
     """
@@ -603,23 +657,10 @@ def make_step_rule(step_rule: str | StepRule | StepSchedule | float = "decay", *
         if kwargs:
             raise ValueError("step_rule_kwargs cannot be combined with a StepRule instance")
         return copy.deepcopy(step_rule)
-    if step_rule == "adaptive":
-        return AdaptiveStep(**kwargs)  # its own max_step_norm default (and an explicit None) apply
-    if step_rule == "trust_region":
-        return TrustRegionStep(**kwargs)
-    kwargs = dict(kwargs)
-    max_step_norm = kwargs.pop("max_step_norm", None)
     if isinstance(step_rule, StepSchedule) or (isinstance(step_rule, (int, float)) and not isinstance(step_rule, bool)):
+        kwargs = dict(kwargs)
+        max_step_norm = kwargs.pop("max_step_norm", None)
         return GradientAscent(make_schedule(copy.deepcopy(step_rule), **kwargs), max_step_norm)
-    if step_rule in ("momentum", "nesterov"):
-        momentum = kwargs.pop("momentum", 0.99)
-        schedule = kwargs.pop("schedule", "decay")
-        if schedule == "decay":
-            # 1/(t + 1000): the best shared setting of the Toy-MDP sweep (scripts/tune_step_rules.py).
-            kwargs.setdefault("a", 1.0)
-            kwargs.setdefault("b", 1000.0)
-        rule_class = NesterovMomentum if step_rule == "nesterov" else ClassicalMomentum
-        return rule_class(make_schedule(schedule, **kwargs), momentum=momentum, max_step_norm=max_step_norm)
-    if step_rule in ("constant", "decay", "modified", "adaptive_initial"):
-        return GradientAscent(make_schedule(step_rule, **kwargs), max_step_norm)
-    raise ValueError(f"Unknown step_rule {step_rule!r}; choose one of {list(STEP_RULES)} or pass a StepRule instance")
+    if isinstance(step_rule, str) and step_rule in STEP_RULES:
+        return STEP_RULES[step_rule](**kwargs)
+    raise ValueError(f"Unknown step_rule {step_rule!r}; choose one of {sorted(STEP_RULES)} or pass a StepRule instance")

@@ -40,6 +40,7 @@ from optuna.trial import TrialState
 from stable_baselines3.common.callbacks import BaseCallback
 
 from sb3_dpg.common.base_class import LinearPolicyGradient
+from sb3_dpg.common.exploration import EXPLORATION_RULES
 from sb3_dpg.experiments.zoo import algorithm_class, load_config, zoo_name
 from sb3_dpg.spg import SPG
 
@@ -56,7 +57,15 @@ STEP_RULE_PARAMS: dict[str, tuple[str, ...]] = {
 }
 
 #: Trial parameters that are constructor arguments as they are.
-MODEL_PARAMS = ("behaviour_std", "policy_std", "critic_ridge", "critic_window", "critic_forgetting", "n_episodes")
+MODEL_PARAMS = (
+    "behaviour_std",
+    "behaviour_std_kwargs",
+    "policy_std",
+    "critic_ridge",
+    "critic_window",
+    "critic_forgetting",
+    "n_episodes",
+)
 
 #: The study's user attribute naming what it tunes: algorithm, env id and step rule.
 STUDY_TARGET_ATTR = "sb3_dpg_target"
@@ -120,8 +129,12 @@ def sample_params(trial: optuna.Trial, algorithm: str, step_rule: str | None = N
     if _is_stochastic(cls):
         params["policy_std"] = trial.suggest_float("policy_std", 0.1, 1.0)
     else:
-        # σ = 0 leaves DPG's compatible features at zero (no learning), so the range starts above it.
-        params["behaviour_std"] = trial.suggest_float("behaviour_std", 0.05, 1.0)
+        # The exploration rule and its keywords, from the registry and each rule's search space (its σ
+        # ranges start above 0: σ = 0 leaves DPG's compatible features at zero, so nothing is learned).
+        rule = trial.suggest_categorical("exploration", sorted(EXPLORATION_RULES))
+        params["exploration"] = rule
+        for name, (low, high, log) in EXPLORATION_RULES[rule].search_space.items():
+            params[f"{rule}.{name}"] = trial.suggest_float(f"{rule}.{name}", low, high, log=log)
     params["critic_ridge"] = trial.suggest_float("critic_ridge", 1e-4, 1.0, log=True)
     if "critic_window" in inspect.signature(LinearPolicyGradient.__init__).parameters:
         # Refitting the last trials' data and carrying their statistics with forgetting exclude each other.
@@ -147,6 +160,13 @@ def convert_params(params: dict[str, Any]) -> dict[str, Any]:
     if step_rule not in STEP_RULE_PARAMS:
         raise ValueError(f"Unknown step_rule {step_rule!r} in the trial parameters")
     step_rule_kwargs = {name: params.pop(name) for name in STEP_RULE_PARAMS[step_rule] if name in params}
+    exploration = params.pop("exploration", None)
+    if exploration is not None:
+        prefix = f"{exploration}."
+        params["behaviour_std"] = exploration
+        params["behaviour_std_kwargs"] = {
+            key[len(prefix) :]: params.pop(key) for key in [key for key in params if key.startswith(prefix)]
+        }
     unknown = sorted(set(params) - set(MODEL_PARAMS))
     if unknown:
         raise ValueError(f"Trial parameters {unknown} are not sb3-dpg hyperparameters")
