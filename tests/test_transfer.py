@@ -1,0 +1,232 @@
+"""The scale-free learning rule: trust-region step, bound projection, critic window and reward centring, exploration rules."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from stable_baselines3.common.logger import configure
+
+import sb3_dpg  # noqa: F401  (registers the MDPs)
+from sb3_dpg import DPG, NDPG, SPG
+from sb3_dpg.common.exploration import (
+    EXPLORATION_RULES,
+    AnnealedExploration,
+    ConstantExploration,
+    Exploration,
+    make_exploration,
+    register_exploration,
+)
+from sb3_dpg.common.lstd import LSTDQCritic
+from sb3_dpg.common.step_rules import ActionGeometry, DirectionEstimate, TrustRegionStep, make_step_rule
+from sb3_dpg_envs.wrappers import scale_reward, widen_action_box
+
+# ------------------------------------------------------------------------------------------ scale
+
+
+@pytest.mark.parametrize("factor", [0.01, 100.0])
+def test_reward_scale_does_not_change_what_ndpg_learns(factor: float) -> None:
+    # LSTD-Q is linear in the rewards and the trust-region step is normalised: θ is the same up to rounding.
+    plain = NDPG("ToyMDP-v0", seed=0, eval_freq=0).learn(1000)
+    scaled = NDPG(scale_reward(gym.make("ToyMDP-v0"), factor), seed=0, eval_freq=0).learn(1000)
+    np.testing.assert_allclose(
+        scaled.policy.theta, plain.policy.theta, rtol=1e-4, atol=1e-6
+    )  # rounding differences, amplified over 50 trials
+
+
+def test_a_wider_action_box_does_not_change_what_ndpg_learns() -> None:
+    plain = NDPG("ToyMDP-v0", seed=0, eval_freq=0).learn(1000)
+    wide = NDPG(widen_action_box(gym.make("ToyMDP-v0"), 10.0), seed=0, eval_freq=0).learn(1000)
+    np.testing.assert_allclose(
+        wide.policy.theta, plain.policy.theta, rtol=1e-4, atol=1e-6
+    )  # rounding differences, amplified over 50 trials
+
+
+def test_the_thesis_decay_rule_is_not_scale_free() -> None:
+    # The contrast the trust region removes: a/(t+b) steps scale with the rewards.
+    plain = NDPG("ToyMDP-v0", seed=0, eval_freq=0, **NDPG.thesis_settings).learn(400)
+    scaled = NDPG(scale_reward(gym.make("ToyMDP-v0"), 100.0), seed=0, eval_freq=0, **NDPG.thesis_settings).learn(400)
+    assert np.linalg.norm(scaled.policy.theta) > 10 * np.linalg.norm(plain.policy.theta)
+
+
+# ------------------------------------------------------------------------------------------ the step
+
+
+def _estimate(phi: np.ndarray, mean: np.ndarray, direction: np.ndarray, curvature: float | None = None) -> DirectionEstimate:
+    return DirectionEstimate(direction, direction, ActionGeometry(phi, mean), direction, curvature)
+
+
+def test_trust_region_step_moves_the_mean_action_by_the_radius() -> None:
+    rng = np.random.default_rng(0)
+    phi, direction = rng.random((50, 6)), rng.standard_normal(6) * 1e3  # any scale of d
+    rule = TrustRegionStep(radius=0.1, newton=None, action_bound=None)
+    update = rule.step(np.zeros(6), lambda theta: _estimate(phi, np.zeros((50, 1)), direction))
+    assert ActionGeometry(phi, np.zeros((50, 1))).rms_change(update.delta) == pytest.approx(0.1)
+    np.testing.assert_allclose(update.delta / np.linalg.norm(update.delta), direction / np.linalg.norm(direction))
+
+
+def test_newton_length_shrinks_the_step_where_the_critic_is_concave() -> None:
+    rng = np.random.default_rng(1)
+    phi, direction = rng.random((50, 4)), rng.standard_normal(4)
+    geometry = ActionGeometry(phi, np.zeros((50, 1)))
+    newton_change = geometry.rms_change(direction) / 1e3  # ‖∇_aQ‖/|h| with h = -1000: the maximiser is close
+    rule = TrustRegionStep(radius=0.1, newton=0.5, action_bound=None)
+    update = rule.step(np.zeros(4), lambda theta: _estimate(phi, np.zeros((50, 1)), direction, curvature=-1e3))
+    assert geometry.rms_change(update.delta) == pytest.approx(0.5 * newton_change)
+    # A convex or missing curvature estimate leaves the radius.
+    convex = TrustRegionStep(radius=0.1, newton=0.5, action_bound=None)
+    update = convex.step(np.zeros(4), lambda theta: _estimate(phi, np.zeros((50, 1)), direction, curvature=5.0))
+    assert geometry.rms_change(update.delta) == pytest.approx(0.1)
+
+
+def test_a_mean_outside_the_box_is_pulled_back_instead_of_freezing() -> None:
+    rng = np.random.default_rng(2)
+    phi = rng.random((40, 5)) + 0.5
+    mean = np.full((40, 1), 3.0)  # far outside [-1, 1]: every behaviour action would be clipped
+    rule = TrustRegionStep(radius=0.1, newton=None)
+    update = rule.step(np.zeros(5), lambda theta: _estimate(phi, mean, np.full(5, 1e-3)))
+    new_mean = mean + ActionGeometry(phi, mean).action_change(update.delta)
+    # Pulled from 3 to the edge, as far as five features can fit it on forty states.
+    assert np.mean(np.abs(new_mean)) < 1.2 and np.max(np.abs(new_mean)) < 2.0 and rule.projected == 1
+
+
+def test_no_step_along_a_direction_that_does_not_move_the_actions() -> None:
+    phi = np.ones((10, 3))
+    rule = TrustRegionStep()
+    update = rule.step(np.zeros(3), lambda theta: _estimate(phi, np.zeros((10, 1)), np.zeros(3)))
+    assert not update.delta.any() and rule.guard_events == 1
+
+
+def test_ndpg_does_not_freeze_with_theta_thrown_out_of_the_box() -> None:
+    model = NDPG("ToyMDP-v0", seed=0, eval_freq=0)
+    model.policy.theta[:] = 20.0  # μ = 20·Σφ: far beyond the box everywhere
+    model.learn(400)
+    phi = model.policy.feature_map(np.linspace(-3.5, 3.5, 50)[:, None])
+    assert np.median(np.abs(model.policy.mean_actions(phi))) < 2.0
+
+
+# ------------------------------------------------------------------------------------------ the critic
+
+
+def test_reward_centring_leaves_the_compatible_weights_unchanged_without_a_ridge() -> None:
+    rng = np.random.default_rng(3)
+    compatible, value = rng.standard_normal((60, 3)), np.concatenate([rng.random((60, 2)), np.ones((60, 1))], axis=1)
+    next_value, rewards = np.concatenate([rng.random((60, 2)), np.ones((60, 1))], axis=1), rng.standard_normal(60) + 50
+    plain = LSTDQCritic(3, 3, gamma=0.9, ridge=0.0).fit(compatible, value, next_value, rewards)
+    centred = LSTDQCritic(3, 3, gamma=0.9, ridge=0.0, reward_centering=True).fit(compatible, value, next_value, rewards)
+    np.testing.assert_allclose(centred.compatible_weights, plain.compatible_weights, rtol=1e-8, atol=1e-10)
+    assert abs(centred.value_weights[-1]) < abs(plain.value_weights[-1]) / 10  # the constant r̄/(1-γ) is gone
+
+
+def test_the_critic_window_refits_the_kept_trials_and_is_saved(tmp_path) -> None:
+    model = NDPG("ToyMDP-v0", seed=0, eval_freq=0, critic_window=3).learn(200)
+    assert len(model._critic_batches) == 3
+    model.save(tmp_path / "model")
+
+    def continued(keep_window: bool) -> np.ndarray:
+        loaded = NDPG.load(tmp_path / "model", env=gym.make("ToyMDP-v0"))
+        assert len(loaded._critic_batches) == 3
+        if not keep_window:
+            loaded._critic_batches.clear()
+        loaded.set_random_seed(1)
+        return loaded.learn(100, reset_num_timesteps=False).policy.theta
+
+    np.testing.assert_array_equal(continued(True), continued(True))
+    assert not np.array_equal(continued(True), continued(False))  # the saved window is what the critic refits
+
+
+def test_a_window_with_forgetting_is_refused_with_the_way_out() -> None:
+    with pytest.raises(ValueError, match=r"critic_window=1.*critic_forgetting=0"):
+        NDPG("ToyMDP-v0", critic_window=5, critic_forgetting=0.9)
+    with pytest.raises(ValueError, match="critic_window"):
+        NDPG("ToyMDP-v0", critic_window=0)
+
+
+# ------------------------------------------------------------------------------------------ exploration
+
+
+def test_a_float_is_constant_exploration() -> None:
+    by_float = DPG("ToyMDP-v0", seed=0, eval_freq=0, **{**DPG.thesis_settings, "behaviour_std": 0.3})
+    by_name = DPG(
+        "ToyMDP-v0",
+        seed=0,
+        eval_freq=0,
+        **{**DPG.thesis_settings, "behaviour_std": "constant", "behaviour_std_kwargs": dict(std=0.3)},
+    )
+    np.testing.assert_array_equal(by_float.learn(400).policy.theta, by_name.learn(400).policy.theta)
+
+
+def test_annealed_exploration_falls_linearly_over_the_planned_trials_and_is_logged(tmp_path) -> None:
+    model = NDPG("ToyMDP-v0", seed=0, eval_freq=0, log_interval=1)
+    model.set_logger(configure(str(tmp_path), ["csv"]))
+    model.learn(20 * 20)
+    assert isinstance(model.exploration, AnnealedExploration)
+    assert model.exploration.std == pytest.approx(0.1)  # the end of the schedule
+    import pandas as pd
+
+    logged = pd.read_csv(tmp_path / "progress.csv")["train/behaviour_std"].to_numpy()
+    np.testing.assert_allclose(logged, 0.4 + (0.1 - 0.4) * np.arange(1, 21) / 20)
+
+
+def test_correlated_noise_has_the_stationary_std_and_the_lag_one_correlation() -> None:
+    rule = ConstantExploration(0.3, correlation=0.9)
+    from sb3_dpg.common.noise import BlockNormalNoise
+
+    stream = rule.noise(BlockNormalNoise(0), (1, 1))
+    draws = np.array([stream.step()[0][0, 0] for _ in range(40_000)])
+    assert draws.std() == pytest.approx(0.3, rel=0.05)
+    assert np.corrcoef(draws[:-1], draws[1:])[0, 1] == pytest.approx(0.9, abs=0.02)
+    stream.end_episodes(np.array([True]))
+    assert not rule.state.any()
+
+
+def test_off_policy_spg_with_correlated_noise_learns_finite_theta() -> None:
+    model = SPG("ToyMDP-v0", behaviour_std=0.5, behaviour_std_kwargs=dict(correlation=0.8), seed=0, eval_freq=0)
+    assert np.isfinite(model.learn(400).policy.theta).all() and np.any(model.policy.theta)
+
+
+def test_the_exploration_state_is_saved_with_the_model(tmp_path) -> None:
+    model = NDPG("ToyMDP-v0", seed=0, eval_freq=0, behaviour_std_kwargs=dict(correlation=0.5)).learn(200)
+    model.save(tmp_path / "model")
+    loaded = NDPG.load(tmp_path / "model")
+    assert loaded.exploration.t == model.exploration.t == 10 and loaded.exploration.std == model.exploration.std
+    assert loaded.exploration.correlation == 0.5
+
+
+@pytest.mark.parametrize(
+    ("behaviour_std", "kwargs", "match"),
+    [
+        ("wide", {}, r"Unknown behaviour_std 'wide'.*anneal"),
+        ("anneal", {"fraction": 0.0}, "fraction"),
+        ("anneal", {"final": -0.1}, "final"),
+        (0.3, {"correlation": 1.0}, r"correlation.*\[0, 1\)"),
+        (-0.2, {}, "behaviour_std"),
+    ],
+)
+def test_bad_exploration_fails_at_construction(behaviour_std: object, kwargs: dict, match: str) -> None:
+    with pytest.raises(ValueError, match=match):
+        NDPG("ToyMDP-v0", behaviour_std=behaviour_std, behaviour_std_kwargs=kwargs)
+
+
+def test_a_new_exploration_rule_is_one_class_and_one_registration() -> None:
+    @register_exploration("halving_test")
+    class Halving(Exploration):
+        def __init__(self, initial: float = 0.4, correlation: float = 0.0) -> None:
+            super().__init__(correlation)
+            self.initial = initial
+
+        @property
+        def std(self) -> float:
+            return self.initial / 2**self.t
+
+    try:
+        model = NDPG("ToyMDP-v0", behaviour_std="halving_test", seed=0, eval_freq=0).learn(60)
+        assert model.exploration.std == pytest.approx(0.05)
+        assert isinstance(make_exploration("halving_test"), Halving)
+    finally:
+        del EXPLORATION_RULES["halving_test"]
+
+
+def test_make_step_rule_builds_the_trust_region_by_name() -> None:
+    rule = make_step_rule("trust_region", radius=0.05, newton=None)
+    assert isinstance(rule, TrustRegionStep) and rule.radius == 0.05 and not rule.uses_curvature
