@@ -23,6 +23,7 @@ EXAMPLE_PAGES = (
     "environments.md",
     "experiments.md",
     "extending.md",
+    "exploration.md",
 )
 
 
@@ -37,9 +38,10 @@ def registries():
     import gymnasium as gym
 
     from sb3_dpg.common.features import FEATURE_MAPS
+    from sb3_dpg.common.exploration import EXPLORATION_RULES
     from sb3_dpg.common.step_rules import SCHEDULES, STEP_RULES
 
-    saved = [(registry, dict(registry)) for registry in (SCHEDULES, STEP_RULES, FEATURE_MAPS, gym.registry)]
+    saved = [(registry, dict(registry)) for registry in (SCHEDULES, STEP_RULES, EXPLORATION_RULES, FEATURE_MAPS, gym.registry)]
     yield
     for registry, content in saved:
         registry.clear()

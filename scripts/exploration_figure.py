@@ -1,0 +1,85 @@
+"""
+σ_β over the trials and the greedy return, for NDPG's annealed exploration on the Toy MDP and on
+MountainCarContinuous-v0 (with the correlated noise of its zoo entry).
+
+    python scripts/exploration_figure.py --seeds 3 --out docs/figures/exploration.png
+
+Prints the final greedy return of every run and writes the figure (needs the ``plot`` extra).
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from typing import Any
+
+import matplotlib
+import numpy as np
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+
+import sb3_dpg  # noqa: F401  (registers the MDPs)
+from sb3_dpg import NDPG
+
+#: env id -> (steps, constructor arguments beyond NDPG's defaults)
+RUNS: dict[str, tuple[int, dict[str, Any]]] = {
+    "ToyMDP-v0": (4_000, dict(eval_freq=1, n_eval_episodes=10)),
+    "MountainCarContinuous-v0": (
+        50_000,
+        dict(
+            eval_freq=2,
+            n_eval_episodes=3,
+            behaviour_std_kwargs=dict(correlation=0.95),
+            policy_kwargs=dict(features_kwargs=dict(n_centres=5)),
+        ),
+    ),
+}
+
+
+def run(env_id: str, seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:return: the trials of the evaluations, σ_β before each of them, and the greedy discounted returns"""
+    steps, kwargs = RUNS[env_id]
+    model = NDPG(env_id, seed=seed, **kwargs)
+    sigmas: list[float] = []
+    exploration = model.exploration
+    assert exploration is not None
+    # σ_t of each trial, read as the trial starts (the rule advances when the trial ends).
+    original_end = exploration.end_trial
+
+    def end_trial() -> None:
+        sigmas.append(exploration.std)
+        original_end()
+
+    exploration.end_trial = end_trial  # type: ignore[method-assign]
+    model.learn(steps)
+    trials = np.array([entry["trial"] for entry in model.eval_history])
+    returns = np.array([entry["discounted_return"] for entry in model.eval_history])
+    return trials, np.asarray(sigmas)[trials - 1], returns
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--seeds", type=int, default=3)
+    parser.add_argument("--out", default="docs/figures/exploration.png")
+    args = parser.parse_args()
+    figure, axes = plt.subplots(2, len(RUNS), figsize=(5 * len(RUNS), 6), sharex="col")
+    for column, env_id in enumerate(RUNS):
+        for seed in range(args.seeds):
+            start = time.perf_counter()
+            trials, sigmas, returns = run(env_id, seed)
+            print(
+                f"{env_id} seed {seed}: final greedy discounted return {returns[-1]:.2f} ({time.perf_counter() - start:.0f} s)"
+            )
+            axes[0, column].plot(trials, sigmas, color="C0", alpha=0.7)
+            axes[1, column].plot(trials, returns, alpha=0.7, label=f"seed {seed}")
+        axes[0, column].set(title=f"NDPG defaults on {env_id}", ylabel="σ_β (half-widths of the box)")
+        axes[1, column].set(xlabel="trial", ylabel="greedy discounted return")
+        axes[1, column].legend()
+    figure.tight_layout()
+    figure.savefig(args.out, dpi=120)
+    print(f"wrote {args.out}")
+
+
+if __name__ == "__main__":
+    main()
