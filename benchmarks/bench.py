@@ -9,7 +9,8 @@ Sections (issue 5):
 (a) the floor: SB3's ``DummyVecEnv`` stepping ``ToyMDP-v0`` wrapped as ``learn()`` wraps it
     (``Monitor`` + ``DummyVecEnv``), with pre-drawn random actions;
 (b) ``learn()`` of DPG, NDPG, ANDPG and SPG on the same env and step count, with evaluation every
-    trial (``eval_freq=1, n_eval_episodes=10``) and without (``eval_freq=0``), as a ratio to (a);
+    trial (``eval_freq=1, n_eval_episodes=10``) and without (``eval_freq=0``), as a ratio to (a); DPG and
+    NDPG also with evaluation every trial by ``GreedyEvalCallback`` instead;
 (c) SB3's TD3 and DDPG (``MlpPolicy``) with rl-zoo's Pendulum-v1 hyperparameters, on ``ToyMDP-v0``;
 (d) the cost of one ``train()`` (critic fit + actor update) as the RBF feature count grows;
 (e) the thesis's Toy grid (100 (a, b) pairs x 25 seeds x 200 trials), extrapolated from a slice run
@@ -62,6 +63,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv
 
 import sb3_dpg_envs  # noqa: F401  (registers ToyMDP-v0)
 from sb3_dpg import __version__ as sb3_dpg_version
+from sb3_dpg.common.callbacks import GreedyEvalCallback
 from sb3_dpg.dpg import ANDPG, DPG, NDPG
 from sb3_dpg.spg import SPG
 
@@ -144,22 +146,29 @@ def time_floor(n_steps: int) -> Clock:
     return clock
 
 
-def time_learn(name: str, n_steps: int, evaluate: bool) -> Clock:
-    """Time ``learn(n_steps)`` (the model is built outside the timing)."""
-    model = ALGORITHMS[name](ENV_ID, seed=0, eval_freq=1 if evaluate else 0, n_eval_episodes=10)
+def time_learn(name: str, n_steps: int, evaluate: bool | str) -> Clock:
+    """
+    Time ``learn(n_steps)`` (the model is built outside the timing); ``evaluate="callback"`` evaluates
+    every trial by a :class:`~sb3_dpg.common.callbacks.GreedyEvalCallback` instead of the built-in evaluation.
+    """
+    model = ALGORITHMS[name](ENV_ID, seed=0, eval_freq=1 if evaluate is True else 0, n_eval_episodes=10)
+    callback = GreedyEvalCallback(eval_freq=1, n_eval_episodes=10) if evaluate == "callback" else None
     with Clock() as clock:
-        model.learn(n_steps)
+        model.learn(n_steps, callback=callback)
     return clock
 
 
-def learn_key(name: str, evaluate: bool) -> str:
+def learn_key(name: str, evaluate: bool | str) -> str:
+    if evaluate == "callback":
+        return f"{name} eval=every trial, GreedyEvalCallback"
     return f"{name} eval={'every trial' if evaluate else 'off'}"
 
 
 def bench_learn(n_steps: int, repeats: int) -> dict[str, Any]:
     """Sections (a) and (b), interleaved; the best of ``repeats`` per configuration."""
     samples: dict[str, list[Clock]] = {"floor": []}
-    configs = [(name, evaluate) for name in ALGORITHMS for evaluate in (False, True)]
+    configs: list[tuple[str, bool | str]] = [(name, evaluate) for name in ALGORITHMS for evaluate in (False, True)]
+    configs += [("DPG", "callback"), ("NDPG", "callback")]
     time_learn("DPG", min(n_steps, 2000), True)  # lazy imports and first-call caches, once
     for _ in range(repeats):
         samples["floor"].append(time_floor(n_steps))
