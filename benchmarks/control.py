@@ -558,11 +558,13 @@ def plan(
     curve_points: int,
     curve_episodes: int | None,
     final_episodes: int,
+    code_digest: str | None = None,
 ) -> list[RunSpec]:
     """
+    :param code_digest: the sb3-dpg source digest whose runs to plan (default: the current source's)
     :return: the runs, seed by seed (so an interrupted benchmark has every algorithm on its first seeds)
     """
-    sb3_dpg_digest = sb3_dpg_source_digest()
+    sb3_dpg_digest = sb3_dpg_source_digest() if code_digest is None else code_digest
     peer_digest = f"stable-baselines3 {stable_baselines3.__version__}"
     specs = []
     for seed in range(seeds):
@@ -976,6 +978,12 @@ def parse_arguments(argv: list[str] | None) -> argparse.Namespace:
     parser.add_argument("--budget-scale", type=float, default=None, help="multiply every budget (quick default 0.05)")
     parser.add_argument("--out", type=Path, default=None, help="folder for control_results/, BENCHMARKS.md and figures/")
     parser.add_argument("--report-only", action="store_true", help="run nothing; report the runs already stored")
+    parser.add_argument(
+        "--code-digest",
+        default=None,
+        help="with --report-only: report the sb3-dpg runs made by the source with this digest (e.g. 'sb3-dpg 0.1.0 "
+        "e31fe7c54763', the library_digest of their run files) instead of the current source's",
+    )
     args = parser.parse_args(argv)
     quick = QUICK if args.quick else {}
     args.seeds = args.seeds if args.seeds is not None else quick.get("seeds", DEFAULT_SEEDS)
@@ -1019,7 +1027,8 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     # The report covers every stored run of these settings (seeds, budgets, evaluation), whichever
     # --tasks and --algos ran now: a partial rerun updates the whole report instead of replacing it.
     available = [env_id for env_id in TASKS if env_id not in without_mujoco]
-    paths = [spec.path(args.results_dir) for spec in plan(available, ALGORITHM_NAMES, *settings)]
+    planned = plan(available, ALGORITHM_NAMES, *settings, code_digest=args.code_digest if args.report_only else None)
+    paths = [spec.path(args.results_dir) for spec in planned]
     records = [json.loads(path.read_text()) for path in paths if path.exists()]
     report_tasks = [env_id for env_id in TASKS if any(record["task"] == env_id for record in records)]
     report_algos = [algo for algo in ALGORITHM_NAMES if any(record["algo"] == algo for record in records)]
