@@ -9,7 +9,6 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-from sb3_dpg import DPG
 from sb3_dpg.common.step_rules import DirectionEstimate, EstimateFn, StepRule, StepUpdate
 from sb3_dpg.experiments import configurations
 from sb3_dpg.experiments.as_published import (
@@ -212,10 +211,12 @@ def test_the_author_estimator_learns_with_exploration() -> None:
     assert all(later >= earlier - 1.0 for earlier, later in itertools.pairwise(returns))  # nearly monotone
 
 
-def test_the_corrected_procedure_is_the_project_s_dpg() -> None:
-    kwargs = dict(seed=3, policy_kwargs={"features_kwargs": {"n_centres": 20}})
-    ours = AsPublishedDPG("ToyMDP-v0", procedure=Procedure(), **kwargs).learn(20 * 10)
-    reference = DPG("ToyMDP-v0", **kwargs).learn(20 * 10)
+@pytest.mark.parametrize("label", ["DPG", "NDPG", "DPG momentum"])
+def test_the_corrected_procedure_is_the_project_s_algorithm(label: str) -> None:
+    ours = build_model(Run(label, label, "corrected", "ToyMDP-v0", 3, 10))
+    ours.learn(20 * 10)
+    features = {"features_kwargs": {"n_centres": 20}}
+    reference = configurations.make_model(label, "ToyMDP-v0", seed=3, policy_kwargs=features).learn(20 * 10)
     np.testing.assert_array_equal(ours.policy.theta, reference.policy.theta)
     assert ours.eval_history == reference.eval_history
 
@@ -263,4 +264,6 @@ def test_runs_build_the_columns() -> None:
     switched = build_model(Run("x", "ADPG", "corrected+noise,constants", "ToyMDP-v0", 0, 1))
     assert switched.procedure == Procedure(noise="uniform")
     assert isinstance(switched.step_rule, AuthorAdaptiveStep) and switched.behaviour_scale == 0.4
+    swept = build_model(Run("x", "NDPG", "published", TOY, 0, 1, sigma=0.15))
+    assert swept.behaviour_scale == 0.15 and np.all(swept.policy.feature_map.widths == 0.15)  # the width follows σ
     assert Run("a", "DPG", "published", TOY, 0, 1).run_id == Run("b", "DPG", "published", TOY, 0, 1).run_id

@@ -870,6 +870,9 @@ class _AsPublishedAlgorithm:
         theta = self.policy.theta
         update = self.step_rule.step(theta.copy(), lambda point: self._author_estimate(point, successors))  # type: ignore[attr-defined]
         theta += update.delta
+        exploration = getattr(self, "exploration", None)
+        if exploration is not None:
+            exploration.end_trial()
         self.n_trials += 1
         self._n_updates += 1  # type: ignore[attr-defined]
         empty = np.zeros(0)
@@ -1314,8 +1317,8 @@ def make_model(label: str, env: Any, seed: int | None = None, procedure: Procedu
     if config.family == "SPG":
         if config.sigma <= 0:
             raise ValueError(f"{label}: SPG needs σ > 0")
-        return AsPublishedSPG(env, policy_std=config.sigma, behaviour_std=None, **{**common, **overrides})
-    return AsPublishedDPG(env, behaviour_std=config.sigma, **{**common, **overrides})
+        return AsPublishedSPG(env, **{**common, "policy_std": config.sigma, "behaviour_std": None, **overrides})
+    return AsPublishedDPG(env, **{**common, "behaviour_std": config.sigma, **overrides})
 
 
 #: Curves of the ablation that are not Figure 4-22 labels: the corrected algorithm's settings and the code's.
@@ -1339,10 +1342,13 @@ _NATURAL_ALGORITHMS = ("NDPG", "ANDPG", "NSPG", "ANSPG")
 
 def corrected_kwargs(label: str) -> tuple[str, dict[str, Any]]:
     """
-    The corrected algorithm of a curve as constructor arguments of :class:`AsPublishedDPG` / :class:`AsPublishedSPG`.
+    The corrected algorithm of a curve, as docs/RESULTS.md ran it, in constructor arguments of
+    :class:`AsPublishedDPG` / :class:`AsPublishedSPG`: the class's pinned ``thesis_settings`` (decay
+    or adaptive step, σ = 0.4, the critic with forgetting 0.9), the configuration's own arguments,
+    and the class's tuned decay constants spelt out.
 
     :param label: a Figure 4-22 label or a key of :data:`EXTRA_CORRECTED`
-    :return: the family (``"DPG"``/``"SPG"``) and the arguments (the class defaults spelt out)
+    :return: the family (``"DPG"``/``"SPG"``) and the arguments
     """
     from sb3_dpg import ALGORITHMS
 
@@ -1353,20 +1359,15 @@ def corrected_kwargs(label: str) -> tuple[str, dict[str, Any]]:
     else:
         raise ValueError(f"No corrected configuration {label!r}")
     cls = ALGORITHMS[algorithm]
-    family = "DPG" if issubclass(cls, DPG) else "SPG"
-    kwargs: dict[str, Any] = {"direction": "natural" if algorithm in _NATURAL_ALGORITHMS else "vanilla"}
-    if algorithm.startswith("A"):
-        kwargs["step_rule"] = "adaptive"
-    else:
+    kwargs: dict[str, Any] = {
+        "direction": "natural" if algorithm in _NATURAL_ALGORITHMS else "vanilla",
+        **copy.deepcopy(getattr(cls, "thesis_settings", {})),
+        **copy.deepcopy(given),
+    }
+    if kwargs.get("step_rule", "decay") == "decay":
         kwargs["step_rule"] = "decay"
-        kwargs["step_rule_kwargs"] = dict(cls.default_decay)
-    for key, value in copy.deepcopy(given).items():
-        if key == "step_rule_kwargs" and kwargs.get("step_rule") == value:
-            continue
-        if key == "step_rule":
-            kwargs.pop("step_rule_kwargs", None)
-        kwargs[key] = value
-    return family, kwargs
+        kwargs["step_rule_kwargs"] = {**cls.default_decay, **(kwargs.get("step_rule_kwargs") or {})}
+    return "DPG" if issubclass(cls, DPG) else "SPG", kwargs
 
 
 # ========================================================================================== runs
@@ -1569,7 +1570,12 @@ def reference_levels(env_id: str) -> dict[str, float]:
     assert dynamics is not None
     mdp, horizon = dynamics
     if kind == "toy":
-        scripts = {"start (θ = 0)": [0.0], "−3 blob": [-1.0, -1.0, -1.0, 0.0], "optimum": [1.0, 1.0, 1.0, 0.0]}
+        scripts = {
+            "start (θ = 0)": [0.0],
+            "−3 blob": [-1.0, -1.0, -1.0, 0.0],
+            "optimum": [1.0, 1.0, 1.0, 0.0],
+            "always +1": [1.0],
+        }
     else:
         still, right, up = (4.5, 2.5, 0.5) if "AsPublished" in env_id else (0.5, 2.5, 3.5)
         scripts = {"start (still)": [still], "optimum": [right, right, right, up, up, up, still]}
@@ -1679,9 +1685,10 @@ AS_PUBLISHED_FIGURES: dict[str, AsPublishedFigure] = {
 
 def summarise_curves(results: pd.DataFrame, trials: int) -> pd.DataFrame:
     """
-    Per curve, in legend order: the final return (trial ``T``), the mean over trials ``1 … T/4``
-    (speed) and over the last tenth (the level reached), each the mean over seeds with a bootstrap
-    95% interval. Trial 0 (the estimate before learning) is left out.
+    Per curve, in legend order: the estimate before learning (trial 0), the final return (trial
+    ``T``), the mean over trials ``1 … T/4`` (speed) and over the last tenth (the level reached),
+    each the mean over seeds with a bootstrap 95% interval, and the steps the rejection rule undid
+    per run.
 
     :param results: tidy rows of :func:`run_all`
     :param trials: ``T``
@@ -1692,6 +1699,7 @@ def summarise_curves(results: pd.DataFrame, trials: int) -> pd.DataFrame:
     early_end = max(math.ceil(0.25 * trials), 1)
     late_start = trials - math.ceil(0.1 * trials) + 1
     windows = {
+        "start": results["trial"] == 0,
         "final": results["trial"] == trials,
         "early": (results["trial"] >= 1) & (results["trial"] <= early_end),
         "late": results["trial"] >= late_start,
@@ -1701,9 +1709,13 @@ def summarise_curves(results: pd.DataFrame, trials: int) -> pd.DataFrame:
         record: dict[str, Any] = {"curve": curve, "trials": trials, "early_trials": early_end, "late_from_trial": late_start}
         rows = results["config"] == curve
         record["seeds"] = results.loc[rows, "run_id"].nunique()
+        record["rejected"] = float(results[rows].groupby("run_id")["rejected"].first().mean())
         for name, window in windows.items():
             per_run = results[rows & window].groupby("run_id")["discounted_return"].mean().to_numpy()
-            value, low, high = bootstrap_statistic({"x": per_run}, lambda means: means["x"])
+            if per_run.size:
+                value, low, high = bootstrap_statistic({"x": per_run}, lambda means: means["x"])
+            else:  # no trial 0 without the author's evaluation
+                value = low = high = float("nan")
             record.update({f"{name}_mean": value, f"{name}_ci_low": low, f"{name}_ci_high": high})
         records.append(record)
     return pd.DataFrame.from_records(records)
@@ -1729,15 +1741,19 @@ def format_curve_table(table: pd.DataFrame) -> str:
     header = (
         "curve",
         "seeds",
+        "start (trial 0)",
         f"final (trial {first.trials}) [95% CI]",
         f"mean, trials 1–{first.early_trials} [95% CI]",
         f"mean, trials {first.late_from_trial}–{first.trials} [95% CI]",
+        "steps undone",
     )
     lines = [
         (
             str(row.curve),
             str(row.seeds),
+            f"{row.start_mean:.2f}",
             *(_with_interval(row, name) for name in ("final", "early", "late")),
+            f"{row.rejected:.0f}",
         )
         for row in table.itertuples()
     ]
@@ -1753,6 +1769,22 @@ def _plot_levels(kind: str) -> dict[str, float]:
     if kind == "grid_world":
         return reference_levels(GRID_WORLD)
     return reference_levels(CART_POLE)
+
+
+def _style_plot(plot: Any, n_curves: int, sweep: bool) -> None:
+    """The code's y-axis; past ten unrelated curves, tab10 colours with a second line style (not a sweep's colour map)."""
+    axes = plot.axes[0]
+    axes.set_ylabel("estimated discounted return (H rollouts)")
+    if sweep or n_curves <= 10:
+        return
+    from matplotlib import colormaps
+
+    palette = colormaps["tab10"]
+    for index, (line, band) in enumerate(zip(axes.get_lines()[:n_curves], axes.collections[:n_curves], strict=True)):
+        line.set_color(palette(index % 10))
+        line.set_linestyle(("-", "--")[index // 10 % 2])
+        band.set_facecolor(palette(index % 10))
+    axes.legend(fontsize="small", loc="center left", bbox_to_anchor=(1.01, 0.5))
 
 
 def reproduce_as_published(
@@ -1798,6 +1830,7 @@ def reproduce_as_published(
         f"{n_seeds} seeds, the code's evaluation (kept estimates), mean ± 95% bootstrap CI"
     )
     plot = plot_learning_curves(results, reference_levels=_plot_levels(recipe.kind), title=title)
+    _style_plot(plot, len(recipe.curves), sweep=figure in ("4-5", "4-11"))
     plot.savefig(out / "figure.png", format="png")
     if figure_png is not None:
         Path(figure_png).parent.mkdir(parents=True, exist_ok=True)
@@ -2004,7 +2037,9 @@ def evaluate_claim(claim: Claim, values: pd.DataFrame, column: str) -> list[dict
         result = bootstrap_statistic(late, lambda m: min(m["ADPG"], m["ANDPG"]) - max(m["DPG"], m["NDPG"], m["DPG Nesterov"]))
         return [row("worse adaptive − best other (late)", result, _sign_verdict(result[1], result[2]))]
     result = bootstrap_statistic(late, lambda m: m["ANDPG"])
-    return [row("ANDPG late level (thesis: ≈ 52)", result, "holds" if result[0] >= 0.9 * 52.0 else "fails")]
+    # "Close to the optimal cumulative reward of 52" (§4.7.2), read as within 10% of it.
+    near = 0.9 * 52.0
+    return [row("ANDPG late level (thesis: ≈ 52)", result, _sign_verdict(result[1] - near, result[2] - near))]
 
 
 def ablation(
@@ -2084,6 +2119,48 @@ def ablation(
         flush=True,
     )
     return table
+
+
+_VERDICT_MARKS = {"holds": "✓", "fails": "✗", "not shown": "·"}
+#: Short headers of the claims' statistics in :func:`ablation_matrix`.
+_SHORT_STATISTICS = {
+    "σ=0 level − its MDP's −3-blob level": "1: σ=0 − blob",
+    "DPG − DPG σ=0 (late)": "1: DPG − σ=0",
+    "ANDPG − best other (late)": "2: ANDPG − best",
+    "same, as fractions of each MDP's optimum": "2: same, ÷ optimum",
+    "ANDPG − ADPG (late)": "2: ANDPG − ADPG",
+    "ANDPG − ADPG, as fractions of each MDP's optimum": "2: same, ÷ optimum ",
+    "ADPG − DPG (late)": "3: ADPG − DPG",
+    "ANDPG − NDPG (late)": "3: ANDPG − NDPG",
+    "momentum − DPG (early)": "4: CM − DPG, early",
+    "DPG − momentum (late)": "4: DPG − CM, late",
+    "worse adaptive − best other (late)": "5: adaptive − others",
+    "ANDPG late level (thesis: ≈ 52)": "6: ANDPG level",
+}
+
+
+def ablation_matrix(table: pd.DataFrame) -> str:
+    """
+    :param table: rows of :func:`ablation` (several claims)
+    :return: a Markdown table: one row per column of the ablation, one column per statistic, each
+        cell the value, its 95% interval and the verdict (✓ holds, ✗ fails, · not shown)
+    """
+    statistics = list(dict.fromkeys(table["statistic"]))
+    order = [*ABLATION_COLUMNS, *CLAIM_1_EXTRA_COLUMNS]
+    columns = sorted(dict.fromkeys(table["column"]), key=lambda name: order.index(name) if name in order else len(order))
+    header = ["", *(_SHORT_STATISTICS.get(name, name) for name in statistics)]
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    for column in columns:
+        cells = [f"`{column}`"]
+        for statistic in statistics:
+            match = table[(table["column"] == column) & (table["statistic"] == statistic)]
+            if match.empty:
+                cells.append("")
+                continue
+            row = match.iloc[0]
+            cells.append(f"{row['value']:+.2f} [{row['ci_low']:+.2f}, {row['ci_high']:+.2f}] {_VERDICT_MARKS[row['verdict']]}")
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
 
 
 # ================================================================================ the code's results
@@ -2180,6 +2257,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     study.add_argument("--columns", help="comma-separated columns (default all)")
     saved = commands.add_parser("saved", help="summarise the learning curves the author's code saved (.mat files)")
     saved.add_argument("repository", help="a checkout of github.com/Riashat/Policy-Gradient-Reinforcement-Learning")
+    matrix = commands.add_parser("matrix", help="the ablation's tables of a directory as one Markdown table")
+    matrix.add_argument("out", nargs="?", default="results/as-published/ablation", help="the ablation's directory")
     levels = commands.add_parser("levels", help="reference returns of the MDPs (start, -3 blob, optimum)")
     levels.add_argument("envs", nargs="*", default=["ToyMDP-v0", TOY, TOY_NO_BLOBS, GRID_WORLD])
     args = parser.parse_args(argv)
@@ -2196,6 +2275,11 @@ def main(argv: Sequence[str] | None = None) -> int:
             args.workers,
             [c.strip() for c in args.columns.split(",")] if args.columns else None,
         )
+    elif args.command == "matrix":
+        import pandas as pd
+
+        frames = [pd.read_csv(path, dtype={"claim": str}) for path in sorted(Path(args.out).glob("ablation-[0-9]*.csv"))]
+        print(ablation_matrix(pd.concat(frames, ignore_index=True)))
     elif args.command == "saved":
         for row in saved_curves(args.repository):
             if "runs" not in row:
