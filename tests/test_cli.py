@@ -242,3 +242,14 @@ def test_train_reads_a_shipped_zoo_file_with_a_policy_kwargs_string(tmp_path):
     code = main([*argv, "--out", str(out), "--no-save", "--workers", "1"])
     assert code == 0
     assert (out / "results.csv").is_file()
+
+
+def test_reproduce_as_published_runs_the_authors_procedure(tmp_path: Path) -> None:
+    out = tmp_path / "as-published"
+    assert main(["reproduce", "4-22", "--as-published", "--seeds", "1", "--workers", "1", "--out", str(out)]) == 0
+    assert (out / "summary.csv").is_file() and (out / "results.csv").is_file()
+
+
+def test_reproduce_as_published_rejects_a_figure_without_a_recipe() -> None:
+    with pytest.raises(SystemExit):
+        main(["reproduce", "4-1", "--as-published"])

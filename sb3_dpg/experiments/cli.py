@@ -301,6 +301,16 @@ def _reproduce(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int
         return 0
     if args.figure is None:
         parser.error("the FIGURE to reproduce is required (e.g. 4-22, or all)")
+    if args.as_published:
+        from sb3_dpg.experiments import as_published
+
+        if args.figure != "all" and args.figure not in as_published.AS_PUBLISHED_FIGURES:
+            parser.error(
+                f"no as-published recipe for figure {args.figure!r}; choose one of {list(as_published.AS_PUBLISHED_FIGURES)}"
+            )
+        out = Path(args.out or Path("results") / _slug(f"as-published-{args.figure}"))
+        as_published.reproduce_as_published(args.figure, out, seeds=args.seeds, workers=args.workers)
+        return 0
     if args.figure != "all":
         try:
             figures.get_recipe(args.figure)
@@ -494,6 +504,11 @@ def build_parser() -> argparse.ArgumentParser:
     reproduce.add_argument("--workers", type=int, metavar="K", help="parallel worker processes (default: all cores)")
     reproduce.add_argument("--quick", action="store_true", help="a small budget, for a smoke test")
     reproduce.add_argument("--force", action="store_true", help="rerun finished runs instead of resuming")
+    reproduce.add_argument(
+        "--as-published",
+        action="store_true",
+        help="run the figure as the thesis author's code ran it (sb3_dpg.experiments.as_published; docs/AS_PUBLISHED.md)",
+    )
     documentation = reproduce.add_mutually_exclusive_group()
     documentation.add_argument(
         "--write-docs", metavar="MD", help="rewrite the titles, Thesis and Recipe note paragraphs of MD from the recipes"
