@@ -37,8 +37,8 @@ def registries():
     """Restore what the examples register (a schedule, a feature map, an env) after the test."""
     import gymnasium as gym
 
-    from sb3_dpg.common.features import FEATURE_MAPS
     from sb3_dpg.common.exploration import EXPLORATION_RULES
+    from sb3_dpg.common.features import FEATURE_MAPS
     from sb3_dpg.common.step_rules import SCHEDULES, STEP_RULES
 
     saved = [(registry, dict(registry)) for registry in (SCHEDULES, STEP_RULES, EXPLORATION_RULES, FEATURE_MAPS, gym.registry)]
