@@ -66,7 +66,7 @@ def test_toy_rewards_and_start_as_in_toy_m() -> None:
 def test_reference_levels_of_the_code_s_toy_mdp() -> None:
     levels = reference_levels(TOY)
     # With the code's blob weights, never moving and sitting on the -3 blob are worth the same.
-    assert levels == {"start (θ = 0)": 3.59, "−3 blob": 3.58, "optimum": 18.36}
+    assert (levels["start (θ = 0)"], levels["−3 blob"], levels["optimum"]) == (3.59, 3.58, 18.36)
     assert reference_levels("ToyMDPNoBlobsAsPublished-v0")["optimum"] == 15.78
 
 

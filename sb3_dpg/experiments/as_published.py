@@ -37,6 +37,7 @@ Command line (``python -m sb3_dpg.experiments.as_published --help``)::
 
     python -m sb3_dpg.experiments.as_published reproduce 4-22 --out results/as-published/fig-4-22
     python -m sb3_dpg.experiments.as_published ablation --claims 1,2,3,4 --out results/as-published/ablation
+    python -m sb3_dpg.experiments.as_published matrix results/as-published/ablation
     python -m sb3_dpg.experiments.as_published levels
     python -m sb3_dpg.experiments.as_published saved path/to/Policy-Gradient-Reinforcement-Learning
 """
@@ -918,7 +919,7 @@ class _AsPublishedAlgorithm:
         }
 
     def _excluded_save_params(self) -> list[str]:
-        return [*super()._excluded_save_params(), "_return_evaluator"]  # type: ignore[misc]
+        return [*super()._excluded_save_params(), "_return_evaluator", "_mdp_cache"]  # type: ignore[misc]
 
 
 class AsPublishedDPG(_AsPublishedAlgorithm, DPG):
