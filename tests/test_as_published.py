@@ -267,3 +267,35 @@ def test_runs_build_the_columns() -> None:
     swept = build_model(Run("x", "NDPG", "published", TOY, 0, 1, sigma=0.15))
     assert swept.behaviour_scale == 0.15 and np.all(swept.policy.feature_map.widths == 0.15)  # the width follows σ
     assert Run("a", "DPG", "published", TOY, 0, 1).run_id == Run("b", "DPG", "published", TOY, 0, 1).run_id
+
+
+def test_save_and_load_keep_the_procedure(tmp_path) -> None:
+    model = make_model("ANDPG", TOY, seed=0).learn(20 * 2)
+    model.save(tmp_path / "andpg")
+    loaded = AsPublishedDPG.load(tmp_path / "andpg", env=gym.make(TOY))
+    np.testing.assert_array_equal(loaded.policy.theta, model.policy.theta)
+    assert loaded.procedure == Procedure.published() and loaded.policy.critic_kind == "next_row"
+    loaded.learn(20, reset_num_timesteps=False)
+    assert len(loaded.eval_history) == 4  # trial 0, two trials, one more
+
+
+def test_claim_verdicts_follow_the_intervals() -> None:
+    import pandas as pd
+
+    from sb3_dpg.experiments.as_published import CLAIMS, evaluate_claim
+
+    # σ = 0 sitting on the code's -3 blob level (3.58) and DPG far above it: the thesis's reading holds.
+    values = pd.DataFrame(
+        {
+            "label": ["DPG σ=0"] * 3 + ["DPG"] * 3,
+            "column": ["published"] * 6,
+            "env": [TOY] * 6,
+            "early": [3.6, 3.6, 3.6, 10.0, 11.0, 12.0],
+            "late": [3.60, 3.59, 3.61, 12.0, 13.0, 14.0],
+        }
+    )
+    at_blob, gain = evaluate_claim(CLAIMS["1"], values, "published")
+    assert at_blob["verdict"] == "holds" and at_blob["value"] == pytest.approx(0.02)
+    assert gain["verdict"] == "holds" and gain["ci_low"] > 0
+    on_the_text_s_mdp = values.assign(env="ToyMDP-v0", late=[4.96] * 3 + [16.0] * 3)
+    assert evaluate_claim(CLAIMS["1"], on_the_text_s_mdp, "published")[0]["verdict"] == "fails"  # 4.96 vs 6.88
