@@ -95,6 +95,7 @@ from threadpoolctl import threadpool_limits
 import sb3_dpg
 from sb3_dpg import ALGORITHMS as SB3_DPG_ALGORITHMS
 from sb3_dpg.common.base_class import LinearPolicyGradient
+from sb3_dpg.dpg import DPG
 from sb3_dpg_envs.lqr import LQR, expected_cost, fitted_gain, gain_of, optimal_gain, relative_gain_error
 from sb3_dpg_envs.wrappers import reward_factor_of
 
@@ -577,7 +578,8 @@ def plan(
                     digest = peer_digest
                 else:
                     hyperparameters = {"policy_kwargs": task.policy_kwargs}
-                    if task.exploration and SB3_DPG_ALGORITHMS[algo]("ToyMDP-v0", _init_setup_model=False).exploration:
+                    # The DPG family explores with a behaviour policy; SPG samples its own π by default.
+                    if task.exploration and issubclass(SB3_DPG_ALGORITHMS[algo], DPG):
                         hyperparameters["behaviour_std_kwargs"] = task.exploration
                     source, digest = "sb3-dpg defaults, TASKS features", sb3_dpg_digest
                 specs.append(
