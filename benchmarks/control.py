@@ -296,8 +296,8 @@ def make_sb3_dpg_model(
     """
     An sb3-dpg model with the class's defaults and the task's feature map.
 
-    ``eval_freq=0``: the benchmark evaluates through its own callback, the same for every
-    algorithm, instead of the model's built-in greedy evaluation.
+    The benchmark evaluates through its own callback, the same for every algorithm (no
+    ``GreedyEvalCallback``).
 
     :param algo_class: the sb3-dpg class
     :param env: the training env
@@ -306,7 +306,7 @@ def make_sb3_dpg_model(
     :param seed: the run's seed
     :return: the model
     """
-    return algo_class(env, **copy.deepcopy(hyperparameters), seed=seed, eval_freq=0)
+    return algo_class(env, **copy.deepcopy(hyperparameters), seed=seed)
 
 
 def make_peer_model(algo: str, env: VecEnv, settings: PeerSettings, seed: int) -> BaseAlgorithm:
@@ -878,7 +878,8 @@ def report(
         "",
         "## Protocol",
         "",
-        "- sb3-dpg classes: their defaults, `eval_freq=0`; the feature map per task from `TASKS` in "
+        "- sb3-dpg classes: their defaults, no `GreedyEvalCallback` (the benchmark evaluates every algorithm alike); "
+        "the feature map per task from `TASKS` in "
         "`benchmarks/control.py` (`{}` = RBF centres over the observation box).",
         "- SAC, TD3 (SB3) and ARS (sb3-contrib): rl-zoo's hyperparameters for the env where rl-zoo has them (an "
         "entry for another version of the env counts), otherwise rl-zoo's `default` entry; the source is given per "

@@ -17,6 +17,7 @@ import warnings
 import numpy as np
 
 import sb3_dpg
+from sb3_dpg.common.callbacks import GreedyEvalCallback
 from sb3_dpg.common.planning import PROTOCOLS
 
 ENVS = ("ToyMDP-v0", "GridWorldMDP-v0", "CartPoleMDP-v0")
@@ -38,8 +39,10 @@ def main() -> None:
             start = time.perf_counter()
             model = sb3_dpg.ALGORITHMS[name](
                 env_id, seed=args.seed, policy_kwargs=dict(features_kwargs=dict(n_centres=centres))
-            ).learn(trials * horizon)
-            returns = [entry["discounted_return"] for entry in model.eval_history]
+            )
+            evaluation = GreedyEvalCallback()
+            model.learn(trials * horizon, callback=evaluation)
+            returns = [entry["discounted_return"] for entry in evaluation.history]
             finite = bool(np.isfinite(model.policy.theta).all() and np.isfinite(returns).all())
             print(
                 f"{env_id:<16} {name:<6} {model.n_trials:>6} {returns[0]:>8.2f} {max(returns):>8.2f} {returns[-1]:>8.2f}"

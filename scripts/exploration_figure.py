@@ -21,25 +21,22 @@ import matplotlib.pyplot as plt
 
 import sb3_dpg  # noqa: F401  (registers the MDPs)
 from sb3_dpg import NDPG
+from sb3_dpg.common.callbacks import GreedyEvalCallback
 
-#: env id -> (steps, constructor arguments beyond NDPG's defaults)
-RUNS: dict[str, tuple[int, dict[str, Any]]] = {
-    "ToyMDP-v0": (4_000, dict(eval_freq=1, n_eval_episodes=10)),
+#: env id -> (steps, constructor arguments beyond NDPG's defaults, GreedyEvalCallback arguments)
+RUNS: dict[str, tuple[int, dict[str, Any], dict[str, Any]]] = {
+    "ToyMDP-v0": (4_000, {}, dict(eval_freq=1, n_eval_episodes=10)),
     "MountainCarContinuous-v0": (
         50_000,
-        dict(
-            eval_freq=2,
-            n_eval_episodes=3,
-            behaviour_std_kwargs=dict(correlation=0.95),
-            policy_kwargs=dict(features_kwargs=dict(n_centres=5)),
-        ),
+        dict(behaviour_std_kwargs=dict(correlation=0.95), policy_kwargs=dict(features_kwargs=dict(n_centres=5))),
+        dict(eval_freq=2, n_eval_episodes=3),
     ),
 }
 
 
 def run(env_id: str, seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """:return: the trials of the evaluations, σ_β before each of them, and the greedy discounted returns"""
-    steps, kwargs = RUNS[env_id]
+    steps, kwargs, evaluation_kwargs = RUNS[env_id]
     model = NDPG(env_id, seed=seed, **kwargs)
     sigmas: list[float] = []
     exploration = model.exploration
@@ -52,9 +49,10 @@ def run(env_id: str, seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         original_end()
 
     exploration.end_trial = end_trial  # type: ignore[method-assign]
-    model.learn(steps)
-    trials = np.array([entry["trial"] for entry in model.eval_history])
-    returns = np.array([entry["discounted_return"] for entry in model.eval_history])
+    evaluation = GreedyEvalCallback(**evaluation_kwargs)
+    model.learn(steps, callback=evaluation)
+    trials = np.array([entry["trial"] for entry in evaluation.history])
+    returns = np.array([entry["discounted_return"] for entry in evaluation.history])
     return trials, np.asarray(sigmas)[trials - 1], returns
 
 

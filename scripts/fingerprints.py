@@ -20,7 +20,6 @@ import hashlib
 import json
 import sys
 import warnings
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -28,6 +27,7 @@ import numpy as np
 from stable_baselines3.common.env_util import make_vec_env
 
 import sb3_dpg  # noqa: F401  (registers the thesis MDPs)
+from sb3_dpg.common.callbacks import GreedyEvalCallback
 from sb3_dpg.dpg import ANDPG, DPG, NDPG
 from sb3_dpg.spg import ANSPG, ASPG, NSPG, SPG
 
@@ -37,8 +37,8 @@ def thesis(algorithm: type, *args: Any, **kwargs: Any) -> Any:
     return algorithm(*args, **{**algorithm.thesis_settings, **kwargs})
 
 
-#: name -> (model factory, env steps)
-CASES: dict[str, tuple[Callable[[], Any], int]] = {
+#: name -> (model factory, env steps[, GreedyEvalCallback keyword arguments])
+CASES: dict[str, tuple[Any, ...]] = {
     "NDPG toy": (lambda: thesis(NDPG, "ToyMDP-v0", seed=0), 4000),
     "DPG toy": (lambda: thesis(DPG, "ToyMDP-v0", seed=1), 4000),
     "SPG toy": (lambda: thesis(SPG, "ToyMDP-v0", seed=2), 3000),
@@ -60,7 +60,7 @@ CASES: dict[str, tuple[Callable[[], Any], int]] = {
         2000,
     ),
     "DPG linear features": (lambda: thesis(DPG, "ToyMDP-v0", seed=0, policy_kwargs=dict(features="linear")), 2000),
-    "DPG pendulum": (lambda: thesis(DPG, "Pendulum-v1", seed=0, eval_freq=5), 2000),
+    "DPG pendulum": (lambda: thesis(DPG, "Pendulum-v1", seed=0), 2000, dict(eval_freq=5)),
     "NDPG recursive critic": (lambda: thesis(NDPG, "ToyMDP-v0", seed=0, critic_recursive=True), 2000),
     "SPG off-policy": (lambda: thesis(SPG, "ToyMDP-v0", seed=0, behaviour_std=0.3), 2000),
 }
@@ -71,10 +71,12 @@ def digest(array: np.ndarray) -> str:
 
 
 def fingerprint(name: str) -> dict[str, Any]:
-    make, steps = CASES[name]
+    make, steps, *evaluation = CASES[name]
     model = make()
-    model.learn(steps)
-    returns = np.array([entry["discounted_return"] for entry in model.eval_history])
+    # The greedy evaluation every trial (here every 5 on Pendulum), seeded from the model's seed.
+    callback = GreedyEvalCallback(**(evaluation[0] if evaluation else {}))
+    model.learn(steps, callback=callback)
+    returns = np.array([entry["discounted_return"] for entry in callback.history])
     return {
         "theta": digest(model.policy.theta),
         "critic_A": digest(model.policy.critic.A),

@@ -9,6 +9,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
+from sb3_dpg.common.callbacks import GreedyEvalCallback
 from sb3_dpg.common.step_rules import DirectionEstimate, EstimateFn, StepRule, StepUpdate
 from sb3_dpg.experiments import configurations
 from sb3_dpg.experiments.as_published import (
@@ -20,6 +21,7 @@ from sb3_dpg.experiments.as_published import (
     TOY,
     TOY_4_22,
     AsPublishedDPG,
+    AsPublishedEvalCallback,
     AsPublishedSPG,
     AuthorAdaptiveStep,
     BlockUniformNoise,
@@ -184,11 +186,13 @@ def test_rejection_keeps_theta_when_the_estimate_falls() -> None:
     n = 20
     # θ = -5 on every feature drives the Toy chain left, away from every reward: its estimate is lower.
     model = AsPublishedDPG("ToyMDP-v0", procedure=procedure, step_rule=_Push(np.full(n, -5.0)), seed=0)
-    model.learn(20 * 3)
+    evaluation = AsPublishedEvalCallback()
+    model.learn(20 * 3, callback=evaluation)
     np.testing.assert_array_equal(model.policy.theta, np.zeros(n))
     assert model.n_rejected == 3
     # The plotted points are the kept estimates of θ = 0 (the start level), not of the rejected θ.
-    assert all(4.3 < entry["discounted_return"] < 5.6 for entry in model.eval_history)
+    assert [entry["trial"] for entry in evaluation.history] == [0, 1, 2, 3]
+    assert all(4.3 < entry["discounted_return"] < 5.6 for entry in evaluation.history)
     kept = AsPublishedDPG("ToyMDP-v0", procedure=procedure, step_rule=_Push(np.full(n, 0.05)), seed=0).learn(20)
     assert kept.n_rejected == 0 and np.all(kept.policy.theta == 0.05)
 
@@ -197,28 +201,31 @@ def test_sigma_zero_stays_flat_as_published() -> None:
     model = make_model("DPG σ=0", TOY, seed=0)
     theta0 = model.policy.theta.copy()
     assert np.any(theta0)  # θ₀ ~ U[-0.1, 0.1]
-    model.learn(20 * 20)
+    evaluation = AsPublishedEvalCallback()
+    model.learn(20 * 20, callback=evaluation)
     np.testing.assert_array_equal(model.policy.theta, theta0)  # width σ = 0: φ ≡ 0, so g = 0
-    returns = [entry["discounted_return"] for entry in model.eval_history]
+    returns = [entry["discounted_return"] for entry in evaluation.history]
     assert len(returns) == 21 and max(returns) - min(returns) < 0.5
     assert np.mean(returns) == pytest.approx(3.59, abs=0.2)  # the start level, which is the -3 blob's
 
 
 def test_the_author_estimator_learns_with_exploration() -> None:
-    model = make_model("DPG", TOY, seed=1).learn(20 * 30)
-    returns = [entry["discounted_return"] for entry in model.eval_history]
+    evaluation = AsPublishedEvalCallback()
+    make_model("DPG", TOY, seed=1).learn(20 * 30, callback=evaluation)
+    returns = [entry["discounted_return"] for entry in evaluation.history]
     assert returns[-1] > returns[0] + 3.0
     assert all(later >= earlier - 1.0 for earlier, later in itertools.pairwise(returns))  # nearly monotone
 
 
 @pytest.mark.parametrize("label", ["DPG", "NDPG", "DPG momentum"])
 def test_the_corrected_procedure_is_the_project_s_algorithm(label: str) -> None:
-    ours = build_model(Run(label, label, "corrected", "ToyMDP-v0", 3, 10))
-    ours.learn(20 * 10)
+    ours, ours_evaluation = build_model(Run(label, label, "corrected", "ToyMDP-v0", 3, 10)), AsPublishedEvalCallback()
+    ours.learn(20 * 10, callback=ours_evaluation)
     features = {"features_kwargs": {"n_centres": 20}}
-    reference = configurations.make_model(label, "ToyMDP-v0", seed=3, policy_kwargs=features).learn(20 * 10)
+    reference, evaluation = configurations.make_model(label, "ToyMDP-v0", seed=3, policy_kwargs=features), GreedyEvalCallback()
+    reference.learn(20 * 10, callback=evaluation)
     np.testing.assert_array_equal(ours.policy.theta, reference.policy.theta)
-    assert ours.eval_history == reference.eval_history
+    assert ours_evaluation.history == evaluation.history and len(evaluation.history) == 10
 
 
 def test_procedure_switches() -> None:
@@ -270,13 +277,16 @@ def test_runs_build_the_columns() -> None:
 
 
 def test_save_and_load_keep_the_procedure(tmp_path) -> None:
-    model = make_model("ANDPG", TOY, seed=0).learn(20 * 2)
+    evaluation = AsPublishedEvalCallback()
+    model = make_model("ANDPG", TOY, seed=0).learn(20 * 2, callback=evaluation)
+    assert [entry["trial"] for entry in evaluation.history] == [0, 1, 2]  # the estimate before learning, two trials
     model.save(tmp_path / "andpg")
     loaded = AsPublishedDPG.load(tmp_path / "andpg", env=gym.make(TOY))
     np.testing.assert_array_equal(loaded.policy.theta, model.policy.theta)
     assert loaded.procedure == Procedure.published() and loaded.policy.critic_kind == "next_row"
-    loaded.learn(20, reset_num_timesteps=False)
-    assert len(loaded.eval_history) == 4  # trial 0, two trials, one more
+    evaluation = AsPublishedEvalCallback()
+    loaded.learn(20, callback=evaluation, reset_num_timesteps=False)
+    assert [entry["trial"] for entry in evaluation.history] == [3]  # trial 0 was reported before the save
 
 
 def test_claim_verdicts_follow_the_intervals() -> None:

@@ -172,13 +172,15 @@ def test_usage_errors(tmp_path, capsys):
 
 def test_config_file(tmp_path):
     config = tmp_path / "hyperparams.yml"
-    config.write_text("ToyMDP-v0:\n  n_timesteps: 60\n  policy: LinearPolicy\n  n_eval_episodes: 2\n  behaviour_std: 0.2\n")
+    evaluation = "  callback:\n    - sb3_dpg.common.callbacks.GreedyEvalCallback: {n_eval_episodes: 2}\n"
+    config.write_text(f"ToyMDP-v0:\n  n_timesteps: 60\n  policy: LinearPolicy\n  behaviour_std: 0.2\n{evaluation}")
     out = tmp_path / "out"
     assert (
         main(["train", "DPG", "ToyMDP-v0", "--seeds", "1", "--config", str(config), "--workers", "1", "--out", str(out)]) == 0
     )
     results = load_results(out)
     assert results["trial"].max() == 3 and (results["behaviour_std"] == 0.2).all()
+    assert (results["n_eval_episodes"] == 2).all()  # the file's GreedyEvalCallback setting, a run parameter
 
 
 def test_reproduce_passes_its_options_and_rejects_unknown_figures(tmp_path, monkeypatch, capsys):
@@ -230,7 +232,7 @@ def test_zoo_passes_the_rest_of_the_command_line_to_rl_zoo3(monkeypatch):
     rl_zoo3_plugin = pytest.importorskip("sb3_dpg.experiments.rl_zoo3_plugin")
     calls = []
     monkeypatch.setattr(rl_zoo3_plugin, "main", calls.append)
-    argv = ["train", "--algo", "andpg", "--env", "GridWorldMDP-v0", "-f", "logs", "-params", "eval_freq:0"]
+    argv = ["train", "--algo", "andpg", "--env", "GridWorldMDP-v0", "-f", "logs", "-params", "behaviour_std:0.2"]
     assert main(["zoo", *argv]) == 0
     assert calls == [argv]
 

@@ -12,6 +12,7 @@ import pandas as pd
 import pytest
 
 from sb3_dpg import NDPG
+from sb3_dpg.common.callbacks import GreedyEvalCallback
 from sb3_dpg.experiments.configurations import FIGURE_4_22
 from sb3_dpg.experiments.plotting import (
     TOY_MDP_REFERENCE_LEVELS,
@@ -117,8 +118,10 @@ def test_run_matches_the_model_and_saves_model_and_monitor(tmp_path):
     spec = tiny_spec(params={"n_eval_episodes": 2, "behaviour_std": 0.3})
     result = run(spec, out_dir=tmp_path, save_model=True, save_monitor=True)
 
-    direct = NDPG("ToyMDP-v0", seed=0, n_eval_episodes=2, behaviour_std=0.3).learn(100)
-    assert [row["discounted_return"] for row in result.rows] == [e["discounted_return"] for e in direct.eval_history]
+    # n_eval_episodes is the run's GreedyEvalCallback's, not a constructor argument.
+    evaluation = GreedyEvalCallback(n_eval_episodes=2)
+    direct = NDPG("ToyMDP-v0", seed=0, behaviour_std=0.3).learn(100, callback=evaluation)
+    assert [row["discounted_return"] for row in result.rows] == [e["discounted_return"] for e in evaluation.history]
     assert [row["trial"] for row in result.rows] == [1, 2, 3, 4, 5]
     first = result.rows[0]
     assert first["run_id"] == spec.run_id and first["config"] == spec.config
@@ -134,8 +137,9 @@ def test_run_matches_the_model_and_saves_model_and_monitor(tmp_path):
 
 def test_run_of_a_figure_label_applies_its_configuration():
     result = run(tiny_spec(algorithm="NDPG σ=0"))
-    direct = NDPG("ToyMDP-v0", seed=0, n_eval_episodes=2, **FIGURE_4_22["NDPG σ=0"][1]).learn(100)
-    assert result.final_return == direct.eval_history[-1]["discounted_return"]
+    evaluation = GreedyEvalCallback(n_eval_episodes=2)
+    NDPG("ToyMDP-v0", seed=0, **FIGURE_4_22["NDPG σ=0"][1]).learn(100, callback=evaluation)
+    assert result.final_return == evaluation.history[-1]["discounted_return"]
 
 
 # ---------------------------------------------------------------------- grids

@@ -389,7 +389,7 @@ SAVE_CASES: list[dict[str, Any]] = [
 )
 def test_save_load_predicts_identically(policy_kwargs: dict[str, Any], tmp_path: Any) -> None:
     # seed=None: the loaded policy draws other random arrays on construction, and must get the saved ones back.
-    model = NDPG("Pendulum-v1", policy_kwargs=policy_kwargs, eval_freq=0, seed=None).learn(200)
+    model = NDPG("Pendulum-v1", policy_kwargs=policy_kwargs, seed=None).learn(200)
     assert np.any(model.policy.theta != 0.0)
     model.save(tmp_path / "model")
     loaded = NDPG.load(tmp_path / "model")
@@ -413,7 +413,7 @@ def test_rl_zoo_policy_kwargs_strings_build() -> None:
     config = hyperparams_to_config(
         "ndpg", "Pendulum-v1", {"n_timesteps": 200, "policy": "LinearPolicy", "policy_kwargs": policy_kwargs}
     )
-    model = config.make_model(seed=0, eval_freq=0)
+    model = config.make_model(seed=0)
     assert model.policy.feature_map.n_features == 121
     assert model.policy.value_map.n_features == 10
     env = gym.make("Pendulum-v1")

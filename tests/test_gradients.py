@@ -215,7 +215,6 @@ def one_trial_direction(algorithm_class: type[LinearPolicyGradient], theta: np.n
         env,
         step_rule=STEP_SIZE,
         n_steps=STEPS_PER_ENV,
-        eval_freq=0,
         policy_kwargs=POLICY_KWARGS,
         seed=0,
         **CRITIC_KWARGS,

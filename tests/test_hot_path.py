@@ -97,7 +97,7 @@ def test_a_nonfinite_terminal_observation_stops_the_update() -> None:
             obs, reward, terminated, truncated, info = self.env.step(action)
             return (np.full_like(obs, np.inf) if truncated else obs), reward, terminated, truncated, info
 
-    model = NDPG(BadEnd(gym.make("ToyMDP-v0")), eval_freq=0, seed=0)
+    model = NDPG(BadEnd(gym.make("ToyMDP-v0")), seed=0)
     theta = model.policy.theta.copy()
     with pytest.raises(RuntimeError, match="non-finite observation"):
         model.learn(20)
@@ -125,7 +125,7 @@ def test_train_diagnostics_are_the_last_trials(tmp_path) -> None:
     """Written at dump time, the train/ values are still those of the update just made."""
     from stable_baselines3.common.logger import configure
 
-    model = NDPG("ToyMDP-v0", seed=0, eval_freq=0)
+    model = NDPG("ToyMDP-v0", seed=0)
     model.set_logger(configure(str(tmp_path), ["csv"]))
     norms = []
     train = model.train
@@ -147,7 +147,7 @@ def test_a_stopping_callback_leaves_the_model_where_the_env_is() -> None:
         def _on_step(self) -> bool:
             return self.n_calls < 7
 
-    model = NDPG("ToyMDP-v0", seed=0, eval_freq=0)
+    model = NDPG("ToyMDP-v0", seed=0)
     model.learn(100, callback=StopAt())
     env_state = model.env.envs[0].unwrapped.state
     np.testing.assert_array_equal(model._last_obs[0], env_state.astype(np.float32))
@@ -174,7 +174,7 @@ def test_unchecked_batch_step_is_batch_step_for_actions_in_the_box(env_id: str) 
 def test_the_evaluator_matches_stepping_the_episodes_one_by_one() -> None:
     """Batched and Gymnasium-stepped greedy returns agree on a deterministic Toy MDP."""
     env = gym.make("ToyMDP-v0", noise_std=0.0, start_std=0.0)
-    model = NDPG(env, seed=0, eval_freq=0)
+    model = NDPG(env, seed=0)
     model.learn(200)
     act = model.policy.greedy_actions()
     batched = GreedyEvaluator(env)(act, 3, 0.99, np.random.default_rng(0))
@@ -187,17 +187,8 @@ def test_the_evaluator_matches_stepping_the_episodes_one_by_one() -> None:
 
 def test_features_of_the_last_observation_follow_an_env_reset() -> None:
     """learn(reset_num_timesteps=True) resets the env: the first action must use the new observation's φ."""
-    model = NDPG("ToyMDP-v0", seed=0, eval_freq=0)
+    model = NDPG("ToyMDP-v0", seed=0)
     model.learn(20)
     model.learn(20, reset_num_timesteps=True)
     start_observations, start_phi = model._trial_buffer.start
     np.testing.assert_array_equal(start_phi, model.policy.feature_map(start_observations))
-
-
-def test_evaluation_statistics_are_numpys() -> None:
-    from sb3_dpg.common.base_class import _mean_and_std
-
-    rng = np.random.default_rng(0)
-    for count in (1, 2, 10, 37):
-        values = rng.normal(5.0, 3.0, size=count)
-        assert _mean_and_std(values) == (float(values.mean()), float(values.std()))

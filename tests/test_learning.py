@@ -13,6 +13,7 @@ import pytest
 
 from sb3_dpg import DPG, NDPG
 from sb3_dpg.common.base_class import LinearPolicyGradient
+from sb3_dpg.common.callbacks import GreedyEvalCallback
 from sb3_dpg_envs import ToyMDP
 
 SEEDS = (0, 1, 2)
@@ -42,9 +43,10 @@ def test_default_hyperparameters_escape_local_optima(algorithm: type[LinearPolic
     finals = []
     for seed in SEEDS:
         model = algorithm("ToyMDP-v0", seed=seed)
-        model.learn(TOTAL_TIMESTEPS)
+        evaluation = GreedyEvalCallback()
+        model.learn(TOTAL_TIMESTEPS, callback=evaluation)
         assert model.n_trials == TOTAL_TIMESTEPS // ToyMDP.horizon
-        finals.append(model.eval_history[-1]["discounted_return"])
+        finals.append(evaluation.history[-1]["discounted_return"])
     finals = np.array(finals)
     assert np.all(finals > scripted_return(-3.0)), finals
     assert finals.mean() > MEAN_THRESHOLD, finals

@@ -174,7 +174,7 @@ def test_uniform_start_covariance() -> None:
 
 
 def test_gain_of_maps_the_normalised_policy_onto_the_box() -> None:
-    model = NDPG("LQR4D-v0", seed=0, eval_freq=0, policy_kwargs=LINEAR_NO_BIAS)
+    model = NDPG("LQR4D-v0", seed=0, policy_kwargs=LINEAR_NO_BIAS)
     weights = np.random.default_rng(0).uniform(-0.1, 0.1, model.policy.theta.size)
     model.policy.theta[:] = weights  # in place: the policy's buffers share θ's memory
     gain = gain_of(model)
@@ -187,11 +187,11 @@ def test_gain_of_maps_the_normalised_policy_onto_the_box() -> None:
 
 def test_gain_of_refuses_policies_that_are_not_linear_in_the_state() -> None:
     with pytest.raises(ValueError, match="bias-free linear"):
-        gain_of(NDPG("LQR1D-v0", eval_freq=0, policy_kwargs=dict(features="linear")))
+        gain_of(NDPG("LQR1D-v0", policy_kwargs=dict(features="linear")))
     with pytest.raises(ValueError, match="bias-free linear"):
-        gain_of(NDPG("ToyMDP-v0", eval_freq=0))
+        gain_of(NDPG("ToyMDP-v0"))
     with pytest.raises(ValueError, match="not 0"):
-        gain_of(NDPG("GridWorldMDP-v0", eval_freq=0, policy_kwargs=dict(features="linear", features_kwargs=dict(bias=False))))
+        gain_of(NDPG("GridWorldMDP-v0", policy_kwargs=dict(features="linear", features_kwargs=dict(bias=False))))
 
 
 def test_relative_gain_error() -> None:

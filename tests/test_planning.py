@@ -47,7 +47,7 @@ def test_plan_trials_rounds_up_and_plans_at_least_one():
 )
 def test_the_plan_is_the_number_of_trials_learn_makes(kwargs, n_envs):
     env = make_vec_env("ToyMDP-v0", n_envs=n_envs, seed=0)
-    model = NDPG(env, seed=0, eval_freq=0, **kwargs)
+    model = NDPG(env, seed=0, **kwargs)
     model.learn(600)
     assert model.n_trials == plan_trials(600, n_envs, horizon=20, **kwargs)
 
@@ -67,7 +67,7 @@ def test_modified_step_on_four_envs_ends_at_a_eleventh():
     # α_t = A/(1 + 10t/T): the last trial t = T takes A/11 only if T counts trials over all envs.
     initial = 0.5
     env = make_vec_env("ToyMDP-v0", n_envs=4, seed=0)
-    model = DPG(env, step_rule="modified", step_rule_kwargs={"initial": initial}, seed=0, eval_freq=0, log_interval=1)
+    model = DPG(env, step_rule="modified", step_rule_kwargs={"initial": initial}, seed=0, log_interval=1)
     step_sizes = StepSizes()
     model.set_logger(Logger(folder=None, output_formats=[step_sizes]))
     model.learn(800)  # 10 trials of 4 parallel 20-step episodes

@@ -26,6 +26,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv
 
 from sb3_dpg import ADPG, ANDPG, DPG, NDPG, SPG
 from sb3_dpg.common.base_class import LinearPolicyGradient, NonFiniteDataError
+from sb3_dpg.common.callbacks import GreedyEvalCallback
 from sb3_dpg.common.step_rules import STEP_RULES
 
 FIXTURES = Path(__file__).resolve().parent / "fixtures"
@@ -189,7 +190,7 @@ def test_unsupported_space_fails_at_construction(case: str, algorithm_class: typ
 )
 def test_the_way_out_for_an_unbounded_observation_works(policy_kwargs: dict) -> None:
     env = SpaceEnv(spaces.Box(-np.inf, np.inf, (2,), np.float32), BOX)
-    model = DPG(env, policy_kwargs=policy_kwargs, n_steps=5, eval_freq=0, seed=0)
+    model = DPG(env, policy_kwargs=policy_kwargs, n_steps=5, seed=0)
     model.learn(10)
     assert np.all(np.isfinite(model.policy.theta))
 
@@ -258,8 +259,7 @@ FAULT_STEP, STEPS_PER_TRIAL = 45, 20
 def faulty_model(field: str, value: float, **kwargs: Any) -> NDPG:
     """:return: an NDPG trained for the two clean trials before the faulty one"""
     env = vec_env(lambda: FaultyEnv(gym.make("ToyMDP-v0"), FAULT_STEP, field, value))
-    # eval_freq=0: the evaluation env would be a copy of the faulty one.
-    model = NDPG(env, **{**NDPG.thesis_settings, **kwargs}, eval_freq=0, log_interval=1, seed=0)
+    model = NDPG(env, **{**NDPG.thesis_settings, **kwargs}, log_interval=1, seed=0)
     model.learn(2 * STEPS_PER_TRIAL)
     return model
 
@@ -307,7 +307,7 @@ def degenerate_model(case: str, algorithm: type[LinearPolicyGradient], **kwargs:
         ``"identical_states"`` or ``"inactive_features"`` (RBF centres far from every visited state)
     :return: a model whose trials are degenerate in that way
     """
-    common = dict(n_eval_episodes=2, log_interval=1, seed=0, **kwargs)
+    common = dict(log_interval=1, seed=0, **kwargs)
     if case == "sigma_zero":
         return algorithm("ToyMDP-v0", behaviour_std=0.0, **common)
     if case == "one_step":
@@ -327,9 +327,16 @@ DEGENERATE_CASES = [
 ]
 
 
-def assert_all_finite(model: LinearPolicyGradient) -> None:
+def learn_evaluated(model: LinearPolicyGradient, timesteps: int) -> GreedyEvalCallback:
+    """:return: the greedy evaluation of every trial of ``model.learn(timesteps)``"""
+    evaluation = GreedyEvalCallback(n_eval_episodes=2)
+    model.learn(timesteps, callback=evaluation)
+    return evaluation
+
+
+def assert_all_finite(model: LinearPolicyGradient, evaluation: GreedyEvalCallback) -> None:
     assert all(np.all(np.isfinite(array)) for array in critic_state(model).values())
-    assert model.eval_history and all(np.isfinite(entry["discounted_return"]) for entry in model.eval_history)
+    assert evaluation.history and all(np.isfinite(entry["discounted_return"]) for entry in evaluation.history)
 
 
 @pytest.mark.parametrize(("case", "algorithm"), DEGENERATE_CASES)
@@ -341,12 +348,12 @@ def test_degenerate_data_without_ridge_falls_back_warns_once_and_counts(
     model = degenerate_model(case, algorithm, critic_ridge=0.0, critic_forgetting=0.0)
     recorder = record_logs(model)
     with pytest.warns(RuntimeWarning, match="least squares") as caught:
-        model.learn(60)
+        evaluation = learn_evaluated(model, 60)
     assert sum(issubclass(w.category, RuntimeWarning) for w in caught) == 1
     assert model.n_trials >= 3
     assert model.policy.critic.n_fallbacks == model.n_trials
     assert recorder.dumps[-1]["train/critic_fallbacks"] == model.n_trials
-    assert_all_finite(model)
+    assert_all_finite(model, evaluation)
 
 
 @pytest.mark.parametrize(("case", "algorithm"), DEGENERATE_CASES)
@@ -355,17 +362,17 @@ def test_degenerate_data_with_default_ridge_stays_finite(case: str, algorithm: t
     recorder = record_logs(model)
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        model.learn(60)
+        evaluation = learn_evaluated(model, 60)
     assert model.policy.critic.n_fallbacks == 0
     assert recorder.dumps[-1]["train/critic_fallbacks"] == 0
-    assert_all_finite(model)
+    assert_all_finite(model, evaluation)
 
 
 @pytest.mark.parametrize("form", ["linear", "sqrt"])
 @pytest.mark.parametrize("algorithm", [ADPG, ANDPG])
 def test_adaptive_step_at_zero_gradient_is_guarded_and_counted(algorithm: type[LinearPolicyGradient], form: str) -> None:
     # σ = 0: the compatible features vanish, so w = 0 and g = 0, and gᵀd = 0 is the step's denominator.
-    model = algorithm("ToyMDP-v0", behaviour_std=0.0, step_rule_kwargs=dict(form=form), eval_freq=0, log_interval=1, seed=0)
+    model = algorithm("ToyMDP-v0", behaviour_std=0.0, step_rule_kwargs=dict(form=form), log_interval=1, seed=0)
     recorder = record_logs(model)
     model.learn(100)
     assert model.n_trials == 5
@@ -379,10 +386,8 @@ def test_adaptive_step_at_zero_gradient_is_guarded_and_counted(algorithm: type[L
 # Save and load
 # --------------------------------------------------------------------------------------------
 def trained_model(step_rule: str, recursive: bool = False) -> NDPG:
-    """:return: an NDPG after five trials, with evaluation and a forgetting critic"""
-    model = NDPG(
-        "ToyMDP-v0", **{**NDPG.thesis_settings, "step_rule": step_rule}, critic_recursive=recursive, n_eval_episodes=2, seed=3
-    )
+    """:return: an NDPG after five trials, with a forgetting critic"""
+    model = NDPG("ToyMDP-v0", **{**NDPG.thesis_settings, "step_rule": step_rule}, critic_recursive=recursive, seed=3)
     return model.learn(100)
 
 
@@ -397,16 +402,11 @@ def test_save_load_round_trip_is_exact(tmp_path: Path, step_rule: str, recursive
         np.testing.assert_array_equal(loaded.policy.state_dict()[name].numpy(), array.numpy(), err_msg=name)
     for name, array in critic_state(model).items():
         np.testing.assert_array_equal(critic_state(loaded)[name], array, err_msg=name)
-    # The step rule's whole state (t, velocity, schedule, guard counter), and both generators.
+    # The step rule's whole state (t, velocity, schedule, guard counter), and the noise's generator.
     assert loaded.step_rule.t == model.step_rule.t == 5
     assert_same_state(loaded.step_rule, model.step_rule, "step_rule")
     assert_same_state(loaded._behaviour_noise, model._behaviour_noise, "_behaviour_noise")
-    assert_same_state(loaded._eval_rng, model._eval_rng, "_eval_rng")
-    assert (loaded.n_trials, loaded.num_timesteps, loaded.eval_history) == (
-        model.n_trials,
-        model.num_timesteps,
-        model.eval_history,
-    )
+    assert (loaded.n_trials, loaded.num_timesteps) == (model.n_trials, model.num_timesteps)
     observations = np.linspace(-5.0, 5.0, 11, dtype=np.float32)[:, None]
     np.testing.assert_array_equal(
         loaded.predict(observations, deterministic=True)[0], model.predict(observations, deterministic=True)[0]
@@ -418,13 +418,14 @@ def test_continued_training_after_load_is_identical(tmp_path: Path) -> None:
     model.save(tmp_path / "model.zip")
     loaded = NDPG.load(tmp_path / "model.zip", env=vec_env(lambda: gym.make("ToyMDP-v0"), seed=7))
     model.set_env(vec_env(lambda: gym.make("ToyMDP-v0"), seed=7))
-    for each in (model, loaded):
-        each.learn(100, reset_num_timesteps=False)
+    evaluations = [GreedyEvalCallback(n_eval_episodes=2) for _ in range(2)]
+    for each, evaluation in zip((model, loaded), evaluations, strict=True):
+        each.learn(100, callback=evaluation, reset_num_timesteps=False)
     assert model.n_trials == loaded.n_trials == 10
     np.testing.assert_array_equal(loaded.policy.theta, model.policy.theta)
     np.testing.assert_array_equal(loaded.policy.critic.A, model.policy.critic.A)
     assert_same_state(loaded.step_rule, model.step_rule, "step_rule")
-    assert loaded.eval_history == model.eval_history  # the evaluation generator continued identically too
+    assert evaluations[0].history == evaluations[1].history and len(evaluations[0].history) == 5
 
 
 def test_load_without_env_predicts_then_set_env_trains(tmp_path: Path) -> None:
@@ -486,6 +487,8 @@ def test_saved_model_fixture_still_loads_and_predicts() -> None:
     np.testing.assert_allclose(actions, np.asarray(expected["actions"]), rtol=1e-6, atol=1e-7)
     means = model.policy.mean_actions(model.policy.feature_map(np.asarray(expected["observations"])))
     np.testing.assert_allclose(means, np.asarray(expected["mean_actions"]), rtol=1e-10, atol=1e-12)
+    # The file holds the built-in evaluation of its version (eval_freq, eval_history, ...): dropped on load.
+    assert not any(hasattr(model, name) for name in ("eval_freq", "n_eval_episodes", "eval_env", "eval_history", "_eval_rng"))
     # Everything training needs came back too.
     model.set_env(gym.make("ToyMDP-v0"))
     model.learn(20, reset_num_timesteps=False)
@@ -509,7 +512,7 @@ def test_fixture_script_writes_a_loadable_model(tmp_path: Path) -> None:
 # Determinism
 # --------------------------------------------------------------------------------------------
 def theta_after_training(algorithm: type[LinearPolicyGradient], step_rule: str, direction: str, seed: int) -> np.ndarray:
-    model = algorithm("ToyMDP-v0", step_rule=step_rule, direction=direction, eval_freq=0, seed=seed)
+    model = algorithm("ToyMDP-v0", step_rule=step_rule, direction=direction, seed=seed)
     return model.learn(100).policy.theta.copy()
 
 

@@ -150,7 +150,7 @@ def zoo_runs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
         "train", "--algo", "ndpg", "--env", "ToyMDP-v0", "--n-timesteps", "100", "-f", str(optimize_folder),
         "-optimize", "--n-trials", "2", "--sampler", "random", "--pruner", "none", "--no-optim-plots",
         "--storage", str(storage), "--study-name", "ndpg-toy", "--seed", "0", "--verbose", "0",
-        "--eval-episodes", "2", "-params", "eval_freq:0",
+        "--eval-episodes", "2",
         cwd=optimize_folder,
     )  # fmt: skip
     finish(train)
@@ -171,7 +171,8 @@ def test_rl_zoo_train_saves_model_config_and_evaluations(zoo_runs: dict[str, Pat
     model = NDPG.load(run_dir / "ToyMDP-v0.zip")
     assert model.num_timesteps == 200 and model.n_trials == 10
     assert np.linalg.norm(model.policy.theta) > 0
-    assert len(model.eval_history) == 10  # the file's eval_freq=1: the thesis curve, every trial
+    # The file's callback entry (the greedy evaluation every trial) is rl-zoo's: saved with the run's config.
+    assert saved["callback"] == [{"sb3_dpg.common.callbacks.GreedyEvalCallback": {"eval_freq": 1, "n_eval_episodes": 10}}]
 
 
 def test_rl_zoo_enjoy_loads_the_trained_agent(zoo_runs: dict[str, Path]) -> None:

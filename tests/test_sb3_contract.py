@@ -19,6 +19,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
 from sb3_dpg import NDPG, SPG
 from sb3_dpg.common.base_class import LinearPolicyGradient
+from sb3_dpg.common.callbacks import GreedyEvalCallback
 
 TOY = "ToyMDP-v0"
 HORIZON = 20  # ToyMDP-v0 steps per episode: with the default n_episodes=1 a trial is 20 steps
@@ -69,10 +70,11 @@ def test_every_construction_form_learns(algorithm_class: type[LinearPolicyGradie
     ]
     for model in models:
         assert type(model.policy) is policy_class
-        model.learn(2 * HORIZON)
+        evaluation = GreedyEvalCallback()
+        model.learn(2 * HORIZON, callback=evaluation)
         assert model.num_timesteps == 2 * HORIZON and model.n_trials == 2
         assert np.all(np.isfinite(model.policy.theta)) and np.any(model.policy.theta != 0.0)
-        assert len(model.eval_history) == 2
+        assert len(evaluation.history) == 2
     # The same seed gives the same θ whichever way the env was passed.
     for model in models[1:]:
         np.testing.assert_array_equal(model.policy.theta, models[0].policy.theta)
@@ -117,13 +119,14 @@ def test_callback_list_with_eval_and_checkpoint_callbacks(tmp_path: Path) -> Non
 def test_logger_records_train_and_eval_keys(tmp_path: Path, algorithm: type[LinearPolicyGradient]) -> None:
     model = algorithm(TOY, seed=0)
     model.set_logger(configure(str(tmp_path), ["csv"]))
-    model.learn(3 * HORIZON, log_interval=1)
+    evaluation = GreedyEvalCallback()
+    model.learn(3 * HORIZON, callback=evaluation, log_interval=1)
     rows = read_progress(tmp_path)
     assert len(rows) == 3
     for key in (*TRAIN_KEYS, "eval/discounted_return", "rollout/ep_rew_mean", "time/trials"):
         assert all(math.isfinite(float(row[key])) for row in rows), key
     assert [float(row["eval/discounted_return"]) for row in rows] == pytest.approx(
-        [entry["discounted_return"] for entry in model.eval_history]
+        [entry["discounted_return"] for entry in evaluation.history]
     )
     assert [int(row["time/trials"]) for row in rows] == [1, 2, 3]
     assert float(rows[0]["train/step_norm"]) > 0.0
@@ -163,12 +166,13 @@ def test_tensorboard_log_creates_run_folder(tmp_path: Path) -> None:
 # --------------------------------------------------------------------------------------------
 def test_reset_num_timesteps_false_continues_counters() -> None:
     model = NDPG(TOY, seed=0)
-    model.learn(3 * HORIZON)
+    evaluation = GreedyEvalCallback()
+    model.learn(3 * HORIZON, callback=evaluation)
     assert (model.num_timesteps, model.n_trials, model.step_rule.t) == (60, 3, 3)
-    model.learn(2 * HORIZON, reset_num_timesteps=False)
+    model.learn(2 * HORIZON, callback=evaluation, reset_num_timesteps=False)
     assert (model.num_timesteps, model.n_trials, model.step_rule.t) == (100, 5, 5)
-    assert [entry["timesteps"] for entry in model.eval_history] == [20, 40, 60, 80, 100]
-    assert [entry["trial"] for entry in model.eval_history] == [1, 2, 3, 4, 5]
+    assert [entry["timesteps"] for entry in evaluation.history] == [20, 40, 60, 80, 100]
+    assert [entry["trial"] for entry in evaluation.history] == [1, 2, 3, 4, 5]
     model.learn(HORIZON)  # reset_num_timesteps=True: SB3 restarts the step counter
     assert model.num_timesteps == HORIZON
 
@@ -191,9 +195,10 @@ def test_make_vec_env_trains_and_fills_episode_statistics(n_envs: int) -> None:
 def test_dummy_vec_env_of_monitors() -> None:
     env = DummyVecEnv([lambda: Monitor(gym.make(TOY))] * 2)
     model = NDPG(env, n_steps=HORIZON, seed=0)
-    model.learn(4 * HORIZON)
+    evaluation = GreedyEvalCallback()
+    model.learn(4 * HORIZON, callback=evaluation)
     assert model.n_trials == 2 and len(model.ep_info_buffer) == 4
-    assert len(model.eval_history) == 2
+    assert len(evaluation.history) == 2
 
 
 def test_subproc_vec_env() -> None:
@@ -201,9 +206,10 @@ def test_subproc_vec_env() -> None:
     env = make_vec_env(TOY, n_envs=2, seed=0, vec_env_cls=SubprocVecEnv, vec_env_kwargs=dict(start_method="fork"))
     try:
         model = NDPG(env, seed=0)
-        model.learn(2 * 2 * HORIZON)
+        evaluation = GreedyEvalCallback()
+        model.learn(2 * 2 * HORIZON, callback=evaluation)
         assert model.n_trials == 2 and len(model.ep_info_buffer) == 4
-        assert np.isfinite(model.eval_history[-1]["discounted_return"])
+        assert np.isfinite(evaluation.history[-1]["discounted_return"])
     finally:
         env.close()
 
@@ -263,7 +269,6 @@ def test_save_load_round_trip(tmp_path: Path, algorithm_class: type[LinearPolicy
         loaded.predict(observations, deterministic=True)[0], model.predict(observations, deterministic=True)[0]
     )
     assert (loaded.n_trials, loaded.num_timesteps, loaded.step_rule.t) == (3, 60, 3)
-    assert loaded.eval_history == model.eval_history
 
 
 def test_load_without_env_then_set_env_continues_learning(tmp_path: Path) -> None:
@@ -310,8 +315,9 @@ def test_set_random_seed_reproduces_training() -> None:
     def train(seed: int) -> tuple[np.ndarray, list[float]]:
         model = NDPG(TOY)
         model.set_random_seed(seed)
-        model.learn(3 * HORIZON)
-        return model.policy.theta, [entry["discounted_return"] for entry in model.eval_history]
+        evaluation = GreedyEvalCallback(seed=seed)
+        model.learn(3 * HORIZON, callback=evaluation)
+        return model.policy.theta, [entry["discounted_return"] for entry in evaluation.history]
 
     (theta, returns), (theta_again, returns_again), (theta_other, _) = train(5), train(5), train(6)
     np.testing.assert_array_equal(theta, theta_again)
@@ -327,13 +333,14 @@ def test_set_random_seed_reproduces_training() -> None:
 # SB3's evaluate_policy
 # --------------------------------------------------------------------------------------------
 def test_sb3_evaluate_policy_agrees_with_greedy_evaluation() -> None:
-    model = NDPG(TOY, seed=0, n_eval_episodes=20)
-    model.learn(5 * HORIZON)
+    model = NDPG(TOY, seed=0)
+    evaluation = GreedyEvalCallback(n_eval_episodes=20)
+    model.learn(5 * HORIZON, callback=evaluation)
     rewards, lengths = evaluate_policy(
         model, Monitor(gym.make(TOY)), n_eval_episodes=10, deterministic=True, return_episode_rewards=True
     )
     assert lengths == [HORIZON] * 10
-    # SB3 steps episodes one by one; the built-in evaluation steps them as one batch.
-    assert np.mean(rewards) == pytest.approx(model.eval_history[-1]["mean_reward"], abs=0.5)
+    # SB3 steps episodes one by one; GreedyEvalCallback steps them as one batch.
+    assert np.mean(rewards) == pytest.approx(evaluation.history[-1]["mean_reward"], abs=0.5)
     mean_reward, std_reward = evaluate_policy(model, Monitor(gym.make(TOY)), n_eval_episodes=3)
     assert math.isfinite(mean_reward) and std_reward >= 0.0

@@ -12,6 +12,7 @@ from stable_baselines3.common.logger import configure
 
 from sb3_dpg import DPG, SPG, LinearDeterministicPolicy, LinearGaussianPolicy
 from sb3_dpg.common.base_class import LinearPolicyGradient
+from sb3_dpg.common.callbacks import GreedyEvalCallback
 from sb3_dpg.common.features import CallableFeatures, RBFFeatures
 from sb3_dpg.common.policies import LinearPolicy
 from sb3_dpg.common.step_rules import (
@@ -370,7 +371,7 @@ def test_natural_step_is_invariant_to_feature_scale(policy_class: type[LinearPol
 # --------------------------------------------------------------------------------------------
 @pytest.mark.parametrize("rule", ["momentum", "nesterov"])
 def test_algorithm_refits_the_critic_at_the_lookahead_point(rule: str) -> None:
-    model = DPG("ToyMDP-v0", step_rule=rule, step_rule_kwargs=dict(momentum=0.9, b=20.0), seed=0, eval_freq=0)
+    model = DPG("ToyMDP-v0", step_rule=rule, step_rule_kwargs=dict(momentum=0.9, b=20.0), seed=0)
     fit_critic = model.policy.fit_critic_deferred
     points: list[tuple[np.ndarray, np.ndarray]] = []
 
@@ -390,7 +391,7 @@ def test_algorithm_refits_the_critic_at_the_lookahead_point(rule: str) -> None:
 
 
 def test_logger_records_step_rule_diagnostics(tmp_path) -> None:
-    model = DPG("ToyMDP-v0", step_rule="momentum", step_rule_kwargs=dict(momentum=0.9, b=20.0), seed=0, n_eval_episodes=2)
+    model = DPG("ToyMDP-v0", step_rule="momentum", step_rule_kwargs=dict(momentum=0.9, b=20.0), seed=0)
     model.set_logger(configure(str(tmp_path), ["csv"]))
     model.learn(100, log_interval=1)
     with open(tmp_path / "progress.csv") as file:
@@ -430,11 +431,12 @@ RULES = {
 @pytest.mark.parametrize("rule", list(RULES))
 def test_every_rule_direction_and_estimator_trains(rule: str, direction: str, algorithm: type) -> None:
     name, kwargs = RULES[rule]
-    model = algorithm("ToyMDP-v0", step_rule=name, step_rule_kwargs=kwargs, direction=direction, seed=1, n_eval_episodes=2)
-    model.learn(100)  # 5 trials
+    model = algorithm("ToyMDP-v0", step_rule=name, step_rule_kwargs=kwargs, direction=direction, seed=1)
+    evaluation = GreedyEvalCallback(n_eval_episodes=2)
+    model.learn(100, callback=evaluation)  # 5 trials
     assert model.n_trials == model.step_rule.t == 5
     assert np.all(np.isfinite(model.policy.theta)) and np.any(model.policy.theta != 0)
-    assert all(np.isfinite(entry["discounted_return"]) for entry in model.eval_history)
+    assert len(evaluation.history) == 5 and all(np.isfinite(entry["discounted_return"]) for entry in evaluation.history)
     assert model.logger.name_to_value["train/step_norm"] > 0
 
 
@@ -459,7 +461,7 @@ def _forget_state(rule: StepRule) -> None:
     ],
 )
 def test_step_rule_state_survives_save_and_load(tmp_path, algorithm: type, rule: str, kwargs: dict) -> None:
-    model = algorithm("ToyMDP-v0", step_rule=rule, step_rule_kwargs=kwargs, seed=3, n_eval_episodes=2)
+    model = algorithm("ToyMDP-v0", step_rule=rule, step_rule_kwargs=kwargs, seed=3)
     model.learn(100)
     env_copies = [copy.deepcopy(model.get_env()) for _ in range(2)]
     path = tmp_path / "model.zip"

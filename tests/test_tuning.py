@@ -16,13 +16,17 @@ optuna = pytest.importorskip("optuna")
 from optuna.trial import TrialState  # noqa: E402
 
 from sb3_dpg import ALGORITHMS, make_step_rule  # noqa: E402
+from sb3_dpg.common.callbacks import GreedyEvalCallback  # noqa: E402
 from sb3_dpg.common.exploration import EXPLORATION_RULES  # noqa: E402
 from sb3_dpg.experiments import tuning, zoo  # noqa: E402
 from sb3_dpg.experiments.cli import main  # noqa: E402
 
 ZOO_ALGORITHMS = tuple(name.lower() for name in ALGORITHMS)
 # A tiny Toy MDP budget: 5 trials of one 20-step episode, 2 evaluation episodes each.
-TINY = {"n_timesteps": 100, "hyperparams_overrides": {"n_eval_episodes": 2}}
+#: The zoo entry's GreedyEvalCallback with 2 episodes per evaluation, as a raw rl-zoo ``callback`` override.
+TWO_EPISODES = {"callback": zoo.greedy_eval_entry(eval_freq=1, n_eval_episodes=2)}
+TWO_EPISODES_PARAM = "callback:[{sb3_dpg.common.callbacks.GreedyEvalCallback: {n_eval_episodes: 2}}]"
+TINY = {"n_timesteps": 100, "hyperparams_overrides": TWO_EPISODES}
 
 
 def ask(seed: int = 0) -> optuna.Trial:
@@ -85,14 +89,17 @@ def test_convert_params_rejects_foreign_parameters() -> None:
 
 
 def test_score_is_the_mean_of_the_final_part_of_the_curve() -> None:
-    model = zoo.train("ndpg", "ToyMDP-v0", n_timesteps=200, seed=0, n_eval_episodes=2)
-    returns = [entry["discounted_return"] for entry in model.eval_history]
+    model, (evaluation,) = zoo.train("ndpg", "ToyMDP-v0", n_timesteps=200, seed=0)
+    assert isinstance(evaluation, GreedyEvalCallback)  # the zoo entry's callback
+    returns = [entry["discounted_return"] for entry in evaluation.history]
     assert len(returns) == 10
-    assert tuning.score(model, final_fraction=0.2) == pytest.approx(np.mean(returns[-2:]))
-    assert tuning.score(model, final_fraction=1.0) == pytest.approx(np.mean(returns))
-    unevaluated = zoo.train("ndpg", "ToyMDP-v0", n_timesteps=40, seed=0, eval_freq=0, n_eval_episodes=2)
-    assert tuning.score(unevaluated) == unevaluated.eval_history[-1]["discounted_return"]
-    assert unevaluated.eval_history[-1]["trial"] == 2
+    assert tuning.score(model, evaluation, final_fraction=0.2) == pytest.approx(np.mean(returns[-2:]))
+    assert tuning.score(model, evaluation, final_fraction=1.0) == pytest.approx(np.mean(returns))
+    unevaluated = zoo.load_config("ndpg", "ToyMDP-v0").make_model(seed=0)
+    sparse = GreedyEvalCallback(eval_freq=5, n_eval_episodes=2)
+    unevaluated.learn(40, callback=sparse)  # two trials: none evaluated yet
+    assert tuning.score(unevaluated, sparse) == sparse.history[-1]["discounted_return"]
+    assert [entry["trial"] for entry in sparse.history] == [2]
 
 
 def test_run_study_is_reproducible_and_records_the_worker(tmp_path: Path) -> None:
@@ -131,14 +138,14 @@ def test_the_pruner_stops_poor_trials_early() -> None:
     study = optuna.create_study(direction="maximize", pruner=optuna.pruners.ThresholdPruner(lower=1e9))
     trial = study.ask()
     with pytest.raises(optuna.TrialPruned):
-        tuning.objective(trial, "dpg", "ToyMDP-v0", n_timesteps=200, seed=0, hyperparams_overrides={"n_eval_episodes": 2})
+        tuning.objective(trial, "dpg", "ToyMDP-v0", n_timesteps=200, seed=0, hyperparams_overrides=TWO_EPISODES)
     assert list(study.trials[0].intermediate_values) == [1]  # stopped at the first report, after learning trial 1
 
 
 def test_the_tune_command_runs_and_reports_a_study(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     storage = tmp_path / "study.log"
     argv = ["--algo", "dpg", "--env", "ToyMDP-v0", "--study-name", "cli", "--storage", str(storage), "--n-trials", "2"]
-    argv += ["-n", "100", "--sampler", "random", "--pruner", "none", "--seed", "3", "-params", "n_eval_episodes:2"]
+    argv += ["-n", "100", "--sampler", "random", "--pruner", "none", "--seed", "3", "-params", TWO_EPISODES_PARAM]
     assert main(["tune", *argv]) == 0
     printed = capsys.readouterr().out
     study = optuna.load_study(study_name="cli", storage=tuning.make_storage(str(storage)))
@@ -154,7 +161,7 @@ def test_two_worker_processes_finish_one_shared_study(tmp_path: Path) -> None:
     command = [
         sys.executable, "-m", "sb3_dpg.experiments.tuning", "--algo", "ndpg", "--env", "ToyMDP-v0",
         "--study-name", "shared-toy", "--storage", str(storage), "--n-trials", "3", "--n-timesteps", "100",
-        "--sampler", "random", "--pruner", "none", "-params", "n_eval_episodes:2",
+        "--sampler", "random", "--pruner", "none", "-params", TWO_EPISODES_PARAM,
     ]  # fmt: skip
     env = {**os.environ, "OMP_NUM_THREADS": "1"}
     workers = [

@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 from sb3_dpg import ALGORITHMS
+from sb3_dpg.common.callbacks import GreedyEvalCallback
 from sb3_dpg.experiments import zoo
 
 ZOO_ALGORITHMS = tuple(name.lower() for name in ALGORITHMS)
@@ -28,7 +29,7 @@ ENV_IDS = (
 ENTRIES = [(algorithm, env_id) for algorithm in ZOO_ALGORITHMS for env_id in ENV_IDS]
 
 # Constructor arguments that the experiment (rl-zoo or zoo.py) supplies, not the file.
-SUPPLIED_BY_RUNNER = {"self", "env", "eval_env", "tensorboard_log", "verbose", "seed", "device", "_init_setup_model", "kwargs"}
+SUPPLIED_BY_RUNNER = {"self", "env", "tensorboard_log", "verbose", "seed", "device", "_init_setup_model", "kwargs"}
 
 # Thesis §3.4 protocols: (trials × episodes × horizon) steps and RBF centres per dimension.
 THESIS_PROTOCOLS = {
@@ -125,29 +126,50 @@ def test_toy_entry_is_the_algorithms_defaults(algorithm: str) -> None:
 @pytest.mark.parametrize(("algorithm", "env_id"), ENTRIES)
 def test_entry_builds_and_runs_one_trial(algorithm: str, env_id: str) -> None:
     config = zoo.load_config(algorithm, env_id)
-    model = config.make_model(seed=0, n_eval_episodes=1)
+    model = config.make_model(seed=0)
     assert type(model) is ALGORITHMS[algorithm.upper()]
     assert model.direction == config.model_kwargs["direction"]
-    model.learn(1)  # one step of budget is one whole trial
+    settings = config.greedy_eval_kwargs()
+    assert settings is not None and [name for name, _ in config.callbacks] == [zoo.GREEDY_EVAL_CALLBACK]
+    evaluation = GreedyEvalCallback(**{**settings, "n_eval_episodes": 1})
+    model.learn(1, callback=evaluation)  # one step of budget is one whole trial
     assert model.n_trials == 1
     assert np.all(np.isfinite(model.policy.theta))
     assert np.linalg.norm(model.policy.theta) > 0
-    expected_evaluations = 1 if config.model_kwargs["eval_freq"] == 1 else 0
-    assert len(model.eval_history) == expected_evaluations
+    assert len(evaluation.history) == (1 if settings["eval_freq"] == 1 else 0)
 
 
 def test_load_config_applies_rl_zoo_overrides() -> None:
-    config = zoo.load_config("ndpg", "GridWorldMDP-v0", n_timesteps=100, behaviour_std=0.2)
+    every_fifth = zoo.greedy_eval_entry(eval_freq=5, n_eval_episodes=3)
+    config = zoo.load_config("ndpg", "GridWorldMDP-v0", n_timesteps=100, behaviour_std=0.2, callback=every_fifth)
     assert config.n_timesteps == 100
     assert config.model_kwargs["behaviour_std"] == 0.2
-    model = config.make_model(seed=1, eval_freq=0)
-    assert model.behaviour_std == 0.2 and model.eval_freq == 0
+    assert config.greedy_eval_kwargs() == {"eval_freq": 5, "n_eval_episodes": 3}
+    (evaluation,) = config.make_callbacks()
+    assert isinstance(evaluation, GreedyEvalCallback) and (evaluation.eval_freq, evaluation.n_eval_episodes) == (5, 3)
+    model = config.make_model(seed=1, critic_ridge=0.1)
+    assert model.behaviour_std == 0.2 and model.critic_ridge == 0.1
+    with pytest.raises(TypeError, match="GreedyEvalCallback"):  # the evaluation is no constructor argument any more
+        config.make_model(seed=1, eval_freq=0)
+
+
+def test_the_callback_entry_is_what_rl_zoo3_builds() -> None:
+    utils = pytest.importorskip("rl_zoo3.utils")
+    for algorithm in ZOO_ALGORITHMS:
+        for env_id in ENV_IDS:
+            hyperparams = zoo.load_hyperparams(algorithm, env_id)
+            (built,) = utils.get_callback_list(hyperparams)
+            (ours,) = zoo.load_config(algorithm, env_id).make_callbacks()
+            assert type(built) is type(ours) is GreedyEvalCallback
+            assert (built.eval_freq, built.n_eval_episodes) == (ours.eval_freq, ours.n_eval_episodes)
+    with pytest.raises(ValueError, match="class path"):
+        zoo.parse_callbacks([{"a.B": {}, "c.D": {}}])
 
 
 def test_train_runs_the_configured_model() -> None:
-    model = zoo.train("andpg", "ToyMDP-v0", n_timesteps=60, seed=3)
-    assert model.n_trials == 3 and len(model.eval_history) == 3
-    again = zoo.train("andpg", "ToyMDP-v0", n_timesteps=60, seed=3)
+    model, (evaluation,) = zoo.train("andpg", "ToyMDP-v0", n_timesteps=60, seed=3)
+    assert model.n_trials == 3 and len(evaluation.history) == 3
+    again, _ = zoo.train("andpg", "ToyMDP-v0", n_timesteps=60, seed=3)
     np.testing.assert_array_equal(model.policy.theta, again.policy.theta)
 
 
@@ -194,8 +216,8 @@ def test_load_config_reads_a_users_file_in_either_layout(tmp_path: Path) -> None
     plain.write_text("behaviour_std: 0.3\nstep_rule: decay\nstep_rule_kwargs: {a: 2, b: 50}\n")
     config = zoo.load_config("ndpg", "CartPoleMDP-v0", path=plain, n_timesteps=100)
     assert config.n_timesteps == 100 and config.model_kwargs["step_rule_kwargs"] == {"a": 2, "b": 50}
-    model = zoo.train("ndpg", "ToyMDP-v0", path=plain, n_timesteps=40, seed=0)
-    assert model.n_trials == 2 and model.behaviour_std == 0.3
+    model, callbacks = zoo.train("ndpg", "ToyMDP-v0", path=plain, n_timesteps=40, seed=0)
+    assert model.n_trials == 2 and model.behaviour_std == 0.3 and callbacks == []  # the file has no callback entry
 
     only_toy = tmp_path / "toy.yml"
     only_toy.write_text("ToyMDP-v0:\n  n_timesteps: 60\n")

@@ -1,5 +1,6 @@
 # RL Baselines3 Zoo hyperparameters of sb3-dpg's ANDPG (sb3_dpg.ANDPG), one entry per env id.
 # Every constructor argument is spelled out: the algorithm's defaults unless a comment says otherwise.
+# The learning curve (the greedy discounted return) is the callback entry, as rl-zoo attaches callbacks.
 # Train with:  python -m sb3_dpg.experiments.rl_zoo3_plugin train --algo andpg --env <env id> -f logs
 # (the plugin registers the algorithms in rl_zoo3 and passes this file as --conf-file).
 # Budgets are environment steps: learning trials × episodes per trial × horizon.
@@ -22,12 +23,14 @@ ToyMDP-v0:
   critic_window: 1
   critic_reward_centering: false
   critic_recursive: false
-  eval_freq: 1
-  n_eval_episodes: 10
   on_nonfinite: raise
   log_interval: 10
   stats_window_size: 100
   policy_kwargs: "dict(features='rbf', features_kwargs=dict(n_centres=20), init_scale=0.0)"
+  callback:
+    - sb3_dpg.common.callbacks.GreedyEvalCallback:
+        eval_freq: 1
+        n_eval_episodes: 10
 
 # The Toy MDP without the local blobs: same protocol as ToyMDP-v0.
 ToyMDPNoBlobs-v0:
@@ -47,12 +50,14 @@ ToyMDPNoBlobs-v0:
   critic_window: 1
   critic_reward_centering: false
   critic_recursive: false
-  eval_freq: 1
-  n_eval_episodes: 10
   on_nonfinite: raise
   log_interval: 10
   stats_window_size: 100
   policy_kwargs: "dict(features='rbf', features_kwargs=dict(n_centres=20), init_scale=0.0)"
+  callback:
+    - sb3_dpg.common.callbacks.GreedyEvalCallback:
+        eval_freq: 1
+        n_eval_episodes: 10
 
 # Thesis §3.2.2 / §3.4: 500 trials × 1 episode × H = 50 steps, 25 RBF centres (5 × 5).
 GridWorldMDP-v0:
@@ -72,12 +77,14 @@ GridWorldMDP-v0:
   critic_window: 1
   critic_reward_centering: false
   critic_recursive: false
-  eval_freq: 1
-  n_eval_episodes: 10
   on_nonfinite: raise
   log_interval: 10
   stats_window_size: 100
   policy_kwargs: "dict(features='rbf', features_kwargs=dict(n_centres=5), init_scale=0.0)"
+  callback:
+    - sb3_dpg.common.callbacks.GreedyEvalCallback:
+        eval_freq: 1
+        n_eval_episodes: 10
 
 # Thesis §3.4: 1800 trials × 1 episode × H = 100 steps, 100 RBF centres (10 × 10 over (θ, θ̇)).
 # The algorithm's defaults with 10 centres per dimension: untuned, ANDPG ends at 52.02 [51.63, 52.30]
@@ -99,12 +106,14 @@ CartPoleMDP-v0:
   critic_window: 1
   critic_reward_centering: false
   critic_recursive: false
-  eval_freq: 1
-  n_eval_episodes: 10
   on_nonfinite: raise
   log_interval: 10
   stats_window_size: 100
   policy_kwargs: "dict(features='rbf', features_kwargs=dict(n_centres=10), init_scale=0.0)"
+  callback:
+    - sb3_dpg.common.callbacks.GreedyEvalCallback:
+        eval_freq: 1
+        n_eval_episodes: 10
 
 # Gymnasium's Pendulum-v1 (H = 200): 500 trials; 27 RBF centres (3 per dimension of (cos θ, sin θ, θ̇));
 # evaluated every 10 trials on 5 episodes so that evaluation does not dominate the run.
@@ -128,12 +137,14 @@ Pendulum-v1:
   critic_window: 1
   critic_reward_centering: false
   critic_recursive: false
-  eval_freq: 10
-  n_eval_episodes: 5
   on_nonfinite: raise
   log_interval: 10
   stats_window_size: 100
   policy_kwargs: "dict(features='rbf', features_kwargs=dict(n_centres=3), init_scale=0.0)"
+  callback:
+    - sb3_dpg.common.callbacks.GreedyEvalCallback:
+        eval_freq: 10
+        n_eval_episodes: 5
 
 # Gymnasium's MountainCarContinuous-v0 (H = 999, shorter once the car reaches the flag): 50 trials while
 # the car fails, more once it succeeds; 25 RBF centres (5 × 5); evaluated every 10 trials on 5 episodes.
@@ -156,9 +167,11 @@ MountainCarContinuous-v0:
   critic_window: 1
   critic_reward_centering: false
   critic_recursive: false
-  eval_freq: 10
-  n_eval_episodes: 5
   on_nonfinite: raise
   log_interval: 10
   stats_window_size: 100
   policy_kwargs: "dict(features='rbf', features_kwargs=dict(n_centres=5), init_scale=0.0)"
+  callback:
+    - sb3_dpg.common.callbacks.GreedyEvalCallback:
+        eval_freq: 10
+        n_eval_episodes: 5

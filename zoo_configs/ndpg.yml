@@ -2,6 +2,7 @@
 # Every constructor argument is spelled out. The learning rule is the same for every env -- the class's
 # defaults: the trust-region step in action space, a critic refitted on the last 10 trials with centred
 # rewards, exploration annealed from σ = 0.4 to 0.1; only the features and the budgets differ.
+# The learning curve (the greedy discounted return) is the callback entry, as rl-zoo attaches callbacks.
 # Train with:  sb3-dpg zoo train --algo ndpg --env <env id> -f logs
 
 ToyMDP-v0:
@@ -18,8 +19,6 @@ ToyMDP-v0:
   critic_ridge: 0.03
   critic_forgetting: 0.0
   critic_recursive: false
-  eval_freq: 1
-  n_eval_episodes: 10
   on_nonfinite: raise
   log_interval: 10
   stats_window_size: 100
@@ -27,6 +26,10 @@ ToyMDP-v0:
   critic_window: 10
   critic_reward_centering: true
   behaviour_std_kwargs: null
+  callback:
+    - sb3_dpg.common.callbacks.GreedyEvalCallback:
+        eval_freq: 1
+        n_eval_episodes: 10
 
 ToyMDPNoBlobs-v0:
   n_timesteps: 4000
@@ -42,8 +45,6 @@ ToyMDPNoBlobs-v0:
   critic_ridge: 0.03
   critic_forgetting: 0.0
   critic_recursive: false
-  eval_freq: 1
-  n_eval_episodes: 10
   on_nonfinite: raise
   log_interval: 10
   stats_window_size: 100
@@ -51,6 +52,10 @@ ToyMDPNoBlobs-v0:
   critic_window: 10
   critic_reward_centering: true
   behaviour_std_kwargs: null
+  callback:
+    - sb3_dpg.common.callbacks.GreedyEvalCallback:
+        eval_freq: 1
+        n_eval_episodes: 10
 
 GridWorldMDP-v0:
   n_timesteps: 25000
@@ -66,8 +71,6 @@ GridWorldMDP-v0:
   critic_ridge: 0.03
   critic_forgetting: 0.0
   critic_recursive: false
-  eval_freq: 1
-  n_eval_episodes: 10
   on_nonfinite: raise
   log_interval: 10
   stats_window_size: 100
@@ -75,6 +78,10 @@ GridWorldMDP-v0:
   critic_window: 10
   critic_reward_centering: true
   behaviour_std_kwargs: null
+  callback:
+    - sb3_dpg.common.callbacks.GreedyEvalCallback:
+        eval_freq: 1
+        n_eval_episodes: 10
 
 CartPoleMDP-v0:
   n_timesteps: 180000
@@ -90,8 +97,6 @@ CartPoleMDP-v0:
   critic_ridge: 0.03
   critic_forgetting: 0.0
   critic_recursive: false
-  eval_freq: 1
-  n_eval_episodes: 10
   on_nonfinite: raise
   log_interval: 10
   stats_window_size: 100
@@ -99,6 +104,10 @@ CartPoleMDP-v0:
   critic_window: 10
   critic_reward_centering: true
   behaviour_std_kwargs: null
+  callback:
+    - sb3_dpg.common.callbacks.GreedyEvalCallback:
+        eval_freq: 1
+        n_eval_episodes: 10
 
 # The angle is read from (cos θ, sin θ): an 11 × 11 RBF grid over (θ, θ̇) with wrapped distance.
 Pendulum-v1:
@@ -115,8 +124,6 @@ Pendulum-v1:
   critic_ridge: 0.03
   critic_forgetting: 0.0
   critic_recursive: false
-  eval_freq: 10
-  n_eval_episodes: 5
   on_nonfinite: raise
   log_interval: 10
   stats_window_size: 100
@@ -125,6 +132,10 @@ Pendulum-v1:
   critic_window: 10
   critic_reward_centering: true
   behaviour_std_kwargs: null
+  callback:
+    - sb3_dpg.common.callbacks.GreedyEvalCallback:
+        eval_freq: 10
+        n_eval_episodes: 5
 
 # The one per-env exploration setting: correlated noise (ρ = 0.95), so the car swings out of the valley.
 MountainCarContinuous-v0:
@@ -141,8 +152,6 @@ MountainCarContinuous-v0:
   critic_ridge: 0.03
   critic_forgetting: 0.0
   critic_recursive: false
-  eval_freq: 10
-  n_eval_episodes: 5
   on_nonfinite: raise
   log_interval: 10
   stats_window_size: 100
@@ -151,3 +160,7 @@ MountainCarContinuous-v0:
   critic_reward_centering: true
   behaviour_std_kwargs:
     correlation: 0.95
+  callback:
+    - sb3_dpg.common.callbacks.GreedyEvalCallback:
+        eval_freq: 10
+        n_eval_episodes: 5

@@ -2,6 +2,7 @@
 # Every constructor argument is spelled out. The learning rule is the same for every env -- the class's
 # defaults: the trust-region step in action space, a critic refitted on the last 10 trials with centred
 # rewards; only the features and the budgets differ.
+# The learning curve (the greedy discounted return) is the callback entry, as rl-zoo attaches callbacks.
 # Train with:  sb3-dpg zoo train --algo nspg --env <env id> -f logs
 
 ToyMDP-v0:
@@ -21,14 +22,16 @@ ToyMDP-v0:
   critic_ridge: 0.03
   critic_forgetting: 0.0
   critic_recursive: false
-  eval_freq: 1
-  n_eval_episodes: 10
   on_nonfinite: raise
   log_interval: 10
   stats_window_size: 100
   policy_kwargs: dict(features='rbf', features_kwargs=dict(n_centres=20), init_scale=0.0)
   critic_window: 10
   critic_reward_centering: true
+  callback:
+    - sb3_dpg.common.callbacks.GreedyEvalCallback:
+        eval_freq: 1
+        n_eval_episodes: 10
 
 ToyMDPNoBlobs-v0:
   n_timesteps: 4000
@@ -47,14 +50,16 @@ ToyMDPNoBlobs-v0:
   critic_ridge: 0.03
   critic_forgetting: 0.0
   critic_recursive: false
-  eval_freq: 1
-  n_eval_episodes: 10
   on_nonfinite: raise
   log_interval: 10
   stats_window_size: 100
   policy_kwargs: dict(features='rbf', features_kwargs=dict(n_centres=20), init_scale=0.0)
   critic_window: 10
   critic_reward_centering: true
+  callback:
+    - sb3_dpg.common.callbacks.GreedyEvalCallback:
+        eval_freq: 1
+        n_eval_episodes: 10
 
 GridWorldMDP-v0:
   n_timesteps: 25000
@@ -73,14 +78,16 @@ GridWorldMDP-v0:
   critic_ridge: 0.03
   critic_forgetting: 0.0
   critic_recursive: false
-  eval_freq: 1
-  n_eval_episodes: 10
   on_nonfinite: raise
   log_interval: 10
   stats_window_size: 100
   policy_kwargs: dict(features='rbf', features_kwargs=dict(n_centres=5), init_scale=0.0)
   critic_window: 10
   critic_reward_centering: true
+  callback:
+    - sb3_dpg.common.callbacks.GreedyEvalCallback:
+        eval_freq: 1
+        n_eval_episodes: 10
 
 CartPoleMDP-v0:
   n_timesteps: 180000
@@ -99,14 +106,16 @@ CartPoleMDP-v0:
   critic_ridge: 0.03
   critic_forgetting: 0.0
   critic_recursive: false
-  eval_freq: 1
-  n_eval_episodes: 10
   on_nonfinite: raise
   log_interval: 10
   stats_window_size: 100
   policy_kwargs: dict(features='rbf', features_kwargs=dict(n_centres=10), init_scale=0.0)
   critic_window: 10
   critic_reward_centering: true
+  callback:
+    - sb3_dpg.common.callbacks.GreedyEvalCallback:
+        eval_freq: 1
+        n_eval_episodes: 10
 
 # The angle is read from (cos θ, sin θ): an 11 × 11 RBF grid over (θ, θ̇) with wrapped distance.
 Pendulum-v1:
@@ -126,8 +135,6 @@ Pendulum-v1:
   critic_ridge: 0.03
   critic_forgetting: 0.0
   critic_recursive: false
-  eval_freq: 10
-  n_eval_episodes: 5
   on_nonfinite: raise
   log_interval: 10
   stats_window_size: 100
@@ -135,6 +142,10 @@ Pendulum-v1:
     11]), init_scale=0.0)
   critic_window: 10
   critic_reward_centering: true
+  callback:
+    - sb3_dpg.common.callbacks.GreedyEvalCallback:
+        eval_freq: 10
+        n_eval_episodes: 5
 
 MountainCarContinuous-v0:
   n_timesteps: 50000
@@ -153,11 +164,13 @@ MountainCarContinuous-v0:
   critic_ridge: 0.03
   critic_forgetting: 0.0
   critic_recursive: false
-  eval_freq: 10
-  n_eval_episodes: 5
   on_nonfinite: raise
   log_interval: 10
   stats_window_size: 100
   policy_kwargs: dict(features='rbf', features_kwargs=dict(n_centres=5), init_scale=0.0)
   critic_window: 10
   critic_reward_centering: true
+  callback:
+    - sb3_dpg.common.callbacks.GreedyEvalCallback:
+        eval_freq: 10
+        n_eval_episodes: 5

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import collections
-import copy
 import dataclasses
 import io
 import math
@@ -15,20 +14,17 @@ import zipfile
 import zlib
 from typing import Any, ClassVar, TypeVar
 
-import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 from stable_baselines3.common.base_class import BaseAlgorithm
-from stable_baselines3.common.callbacks import BaseCallback, ConvertCallback
+from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.save_util import load_from_zip_file, open_path
 from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback
 from stable_baselines3.common.utils import safe_mean
-from stable_baselines3.common.vec_env import DummyVecEnv
 from threadpoolctl import threadpool_limits
 
 from sb3_dpg.common.buffers import TrialBatch, TrialBuffer
-from sb3_dpg.common.evaluation import GreedyEvaluator
 from sb3_dpg.common.exploration import Exploration, make_exploration
 from sb3_dpg.common.features import check_observation_space
 from sb3_dpg.common.lstd import CriticFit
@@ -63,22 +59,33 @@ SHARED_DEFAULTS: dict[str, Any] = {
 THESIS_CRITIC: dict[str, Any] = {"critic_window": 1, "critic_forgetting": 0.9, "critic_reward_centering": False}
 
 
-def _norm(vector: np.ndarray) -> float:
-    """:return: ``‖vector‖₂``, computed as ``np.linalg.norm`` does for a 1-D array, without its checks"""
-    return math.sqrt(vector @ vector)
+#: Constructor arguments removed in favour of :class:`~sb3_dpg.common.callbacks.GreedyEvalCallback`
+#: (as SB3 1.7.0 removed ``eval_env``, ``eval_freq`` and ``n_eval_episodes`` for ``EvalCallback``).
+REMOVED_EVALUATION_ARGUMENTS = ("eval_env", "eval_freq", "n_eval_episodes")
+
+#: Attributes of model files saved while the evaluation was part of the algorithm; dropped on load.
+_LEGACY_EVALUATION_ATTRIBUTES = (*REMOVED_EVALUATION_ARGUMENTS, "eval_history", "_eval_rng", "_warned_no_eval")
 
 
-def _mean_and_std(values: np.ndarray) -> tuple[float, float]:
+def _reject_unknown_arguments(cls: type, kwargs: dict[str, Any]) -> None:
     """
-    :return: ``values.mean()`` and ``values.std()`` of a 1-D array, computed as numpy computes them
-        (the same reductions in the same order, so bitwise the same) without their Python-level
-        dispatch, which cost more than the rest of an evaluation's bookkeeping (every trial)
+    Fail on constructor arguments the class does not take, naming the callback that replaced the
+    evaluation arguments when one of those is among them.
+
+    :param cls: the algorithm class
+    :param kwargs: the arguments no parameter took
     """
-    count = len(values)
-    mean = np.add.reduce(values) / count
-    deviations = values - mean
-    deviations *= deviations
-    return float(mean), math.sqrt(np.add.reduce(deviations) / count)
+    if not kwargs:
+        return
+    removed = [name for name in kwargs if name in REMOVED_EVALUATION_ARGUMENTS]
+    if removed:
+        raise TypeError(
+            f"{cls.__name__}() got {', '.join(map(repr, removed))}: the greedy evaluation is a callback now, "
+            "as SB3's EvalCallback replaced these arguments in 1.7.0. Pass "
+            "callback=GreedyEvalCallback(eval_freq=..., n_eval_episodes=..., eval_env=...) "
+            "(from sb3_dpg.common.callbacks) to learn(), and read its history."
+        )
+    raise TypeError(f"{cls.__name__}() got unexpected keyword arguments {sorted(kwargs)}")
 
 
 class NonFiniteDataError(RuntimeError):
@@ -142,10 +149,14 @@ class LinearPolicyGradient(BaseAlgorithm):
 
     One *learning trial* is one actor update: collect ``n_episodes`` episodes (or ``n_steps``
     steps per env) with the behaviour policy, fit the critic by LSTD-Q, form the direction
-    (vanilla ``d = g`` or natural ``d = w``) and move θ by the step rule. Every ``eval_freq``
-    trials the greedy policy ``μ_θ`` is evaluated: the mean discounted return of
-    ``n_eval_episodes`` episodes, logged as ``eval/discounted_return`` and kept in
-    ``eval_history``. Subclasses choose the policy (the gradient estimator) and defaults.
+    (vanilla ``d = g`` or natural ``d = w``) and move θ by the step rule. Subclasses choose the
+    policy (the gradient estimator) and defaults.
+
+    The greedy evaluation of ``μ_θ`` (the thesis's learning curves) is a callback, as in SB3:
+    ``model.learn(n, callback=GreedyEvalCallback())`` (:mod:`~sb3_dpg.common.callbacks`). The logger
+    dumps the statistics of trial ``k`` when trial ``k + 1`` starts, after the callbacks'
+    ``on_rollout_start`` (where the callback evaluates the θ of trial ``k``), or when training ends: each
+    row holds the ``train/`` values of an update and the ``eval/`` values of the θ it produced.
 
     The first positional argument may be the environment: ``NDPG(env)`` is
     ``NDPG("LinearPolicy", env)``.
@@ -174,18 +185,18 @@ class LinearPolicyGradient(BaseAlgorithm):
         earlier trials as they were; a window > 1 needs ``critic_forgetting=0``
     :param critic_reward_centering: fit the critic to rewards minus their running mean
         (:class:`~sb3_dpg.common.lstd.LSTDQCritic`)
-    :param eval_env: environment for the greedy evaluation; default a fresh copy of ``env``
-    :param eval_freq: evaluate every this many trials (0 disables)
-    :param n_eval_episodes: episodes per evaluation
     :param on_nonfinite: ``"raise"`` (default) or ``"skip"`` a trial whose data is not finite
     :param log_interval: default number of trials between logger dumps in ``learn``
     :param stats_window_size: window of the ``rollout/`` episode statistics
     :param tensorboard_log: TensorBoard log folder
     :param policy_kwargs: keyword arguments of the policy (features, ``init_scale``, ...)
     :param verbose: 0 silent, 1 logger output, 2 debug
-    :param seed: seed of the behaviour noise, the evaluation and the initial θ
+    :param seed: seed of the behaviour noise and the initial θ (and, by default, of a
+        :class:`~sb3_dpg.common.callbacks.GreedyEvalCallback`'s evaluations)
     :param device: only ``"cpu"`` (and ``"auto"``, which means CPU): the hot path is numpy
     :param _init_setup_model: build the policy at construction (SB3 signature)
+    :param kwargs: none are taken: the evaluation arguments of older versions raise a ``TypeError``
+        naming :class:`~sb3_dpg.common.callbacks.GreedyEvalCallback`
     """
 
     policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {}
@@ -212,9 +223,6 @@ class LinearPolicyGradient(BaseAlgorithm):
         critic_recursive: bool = False,
         critic_window: int = 1,
         critic_reward_centering: bool = False,
-        eval_env: GymEnv | str | None = None,
-        eval_freq: int = 1,
-        n_eval_episodes: int = 10,
         on_nonfinite: str = "raise",
         log_interval: int = 10,
         stats_window_size: int = 100,
@@ -224,7 +232,9 @@ class LinearPolicyGradient(BaseAlgorithm):
         seed: int | None = None,
         device: str = "cpu",
         _init_setup_model: bool = True,
+        **kwargs: Any,
     ) -> None:
+        _reject_unknown_arguments(type(self), kwargs)
         if env is None and not self._is_policy(policy):
             policy, env = "LinearPolicy", policy
         if str(device) not in ("cpu", "auto"):
@@ -235,8 +245,6 @@ class LinearPolicyGradient(BaseAlgorithm):
             n_steps,
             gamma,
             behaviour_std,
-            eval_freq,
-            n_eval_episodes,
             on_nonfinite,
             log_interval,
             critic_ridge,
@@ -283,15 +291,10 @@ class LinearPolicyGradient(BaseAlgorithm):
             )
         self.critic_window = int(critic_window)
         self.critic_reward_centering = bool(critic_reward_centering)
-        self.eval_env = gym.make(eval_env) if isinstance(eval_env, str) else eval_env
-        self.eval_freq = eval_freq
-        self.n_eval_episodes = n_eval_episodes
         self.on_nonfinite = on_nonfinite
         self.log_interval = log_interval
         self.n_trials = 0
-        self.eval_history: list[dict[str, float]] = []
         self._behaviour_noise: BlockNormalNoise | None = None
-        self._eval_rng: np.random.Generator | None = None
         if _init_setup_model:
             self._setup_model()
 
@@ -310,8 +313,6 @@ class LinearPolicyGradient(BaseAlgorithm):
         n_steps: int | None,
         gamma: float,
         behaviour_std: float | str | Exploration | None,
-        eval_freq: int,
-        n_eval_episodes: int,
         on_nonfinite: str,
         log_interval: int,
         critic_ridge: float,
@@ -330,10 +331,6 @@ class LinearPolicyGradient(BaseAlgorithm):
         numeric = isinstance(behaviour_std, (int, float, np.floating, np.integer)) and not isinstance(behaviour_std, bool)
         if numeric and not (np.isfinite(behaviour_std) and behaviour_std >= 0):
             raise ValueError(f"behaviour_std (σ of the behaviour noise) must be >= 0, got {behaviour_std!r}")
-        if not (isinstance(eval_freq, (int, np.integer)) and eval_freq >= 0):
-            raise ValueError(f"eval_freq must be an integer >= 0 (0 disables evaluation), got {eval_freq!r}")
-        if not (isinstance(n_eval_episodes, (int, np.integer)) and n_eval_episodes >= 1):
-            raise ValueError(f"n_eval_episodes must be an integer >= 1, got {n_eval_episodes!r}")
         if on_nonfinite not in ("raise", "skip"):
             raise ValueError(f"on_nonfinite must be 'raise' or 'skip', got {on_nonfinite!r}")
         if not (isinstance(log_interval, (int, np.integer)) and log_interval >= 1):
@@ -363,6 +360,8 @@ class LinearPolicyGradient(BaseAlgorithm):
 
     def _setup_model(self) -> None:
         self._check_spaces(self.observation_space, self.action_space)
+        for name in _LEGACY_EVALUATION_ATTRIBUTES:  # a file saved while the evaluation was built in
+            self.__dict__.pop(name, None)
         # Files saved before the noise was drawn in blocks hold the generator itself (tests/fixtures/ndpg_toy_v1.zip).
         legacy_generator = self.__dict__.pop("_rng", None)
         if legacy_generator is not None and self._behaviour_noise is None:
@@ -379,24 +378,21 @@ class LinearPolicyGradient(BaseAlgorithm):
         # The critic's window of recent trials is saved with the model, so a loaded model refits the same data.
         kept = self.__dict__.get("_critic_batches", ())
         self._critic_batches: collections.deque[tuple[TrialBatch, float]] = collections.deque(kept, maxlen=self.critic_window)
-        self._evaluator: GreedyEvaluator | None = None
-        self._warned_no_eval = False
+        self._dump_due = False
 
     def set_random_seed(self, seed: int | None = None) -> None:
         """
-        Seed Python, numpy, torch, the env, and this algorithm's own generators (behaviour noise
-        and evaluation), so that the same seed gives bitwise the same θ.
+        Seed Python, numpy, torch, the env, and the behaviour noise, so that the same seed gives
+        bitwise the same θ. The noise is the first child of ``SeedSequence(seed)``; the second seeds a
+        :class:`~sb3_dpg.common.callbacks.GreedyEvalCallback`'s evaluations by default.
 
-        :param seed: the seed (``None`` draws fresh entropy for the algorithm's generators)
+        :param seed: the seed (``None`` draws fresh entropy for the behaviour noise)
         """
         super().set_random_seed(seed)
-        behaviour, evaluation = np.random.SeedSequence(seed).spawn(2)
-        self._behaviour_noise = BlockNormalNoise(behaviour)
-        self._eval_rng = np.random.default_rng(evaluation)
+        self._behaviour_noise = BlockNormalNoise(np.random.SeedSequence(seed).spawn(2)[0])
 
     def _excluded_save_params(self) -> list[str]:
-        transient = ["eval_env", "_trial_buffer", "_last_phi", "_last_phi_of"]
-        transient += ["_pending_diagnostics", "_evaluator"]
+        transient = ["_trial_buffer", "_last_phi", "_last_phi_of", "_pending_diagnostics", "_dump_due"]
         return [*super()._excluded_save_params(), *transient]
 
     @classmethod
@@ -446,7 +442,8 @@ class LinearPolicyGradient(BaseAlgorithm):
         Train for ``total_timesteps`` environment steps (the last trial may overshoot, as in SB3).
 
         :param total_timesteps: environment steps
-        :param callback: SB3 callback(s); ``on_step() -> False`` stops training
+        :param callback: SB3 callback(s), e.g. :class:`~sb3_dpg.common.callbacks.GreedyEvalCallback` for the
+            learning curve; ``on_step() -> False`` stops training
         :param log_interval: trials between logger dumps (default: the constructor's)
         :param tb_log_name: TensorBoard run name
         :param reset_num_timesteps: start the step counter (and the step rule's plan) afresh
@@ -465,20 +462,21 @@ class LinearPolicyGradient(BaseAlgorithm):
             self.exploration.plan(planned_trials)
         callback.on_training_start(locals(), globals())
         trials_at_start = self.n_trials
+        self._dump_due = False
         # The critic's systems are small: a second BLAS thread only adds hand-off cost, which under
         # load made one 201-unknown fit 300x slower (benchmarks/RESULTS.md, section d).
         with threadpool_limits(limits=1, user_api="blas"):
             while self.num_timesteps < total_timesteps:
+                # The row of the last trial is dumped when this one starts (see the class docstring).
                 if not self.collect_trial(callback):
                     break
                 self._update_current_progress_remaining(self.num_timesteps, total_timesteps)
                 self.train()
-                if self.eval_freq and self.n_trials % self.eval_freq == 0:
-                    self.evaluate()
-                if (self.n_trials - trials_at_start) % log_interval == 0:
-                    self.dump_logs()
+                self._dump_due = (self.n_trials - trials_at_start) % log_interval == 0
+        callback.on_training_end()  # a GreedyEvalCallback evaluates the final θ here
+        if self._dump_due:
+            self.dump_logs()
         self._record_train_diagnostics()  # the last update's values stay in the logger, as SB3's would
-        callback.on_training_end()
         return self
 
     def _planned_trials(self, timesteps: int) -> int:
@@ -493,54 +491,52 @@ class LinearPolicyGradient(BaseAlgorithm):
         """
         Collect one trial's transitions with the behaviour policy into the trial buffer.
 
+        After the callbacks' ``on_rollout_start`` the logger dumps the statistics of the last trial,
+        if its dump is due (``log_interval``): a GreedyEvalCallback has evaluated that trial's θ by then.
+
         :param callback: called after every vectorised step
         :return: ``False`` if the callback stopped training
         """
         assert self.env is not None and self._last_obs is not None and self._behaviour_noise is not None
         env, policy, buffer = self.env, self.policy, self._trial_buffer
         callback.on_rollout_start()
+        if self._dump_due:
+            self.dump_logs()
         if self._last_phi_of is not self._last_obs:
             # A new observation object: the first trial, or SB3 has reset the env (set_env, learn(reset_num_timesteps=True)).
             self._last_phi, self._last_phi_of = policy.feature_map(self._last_obs), self._last_obs
         phi = self._last_phi
         buffer.reset(self._last_obs, phi)  # type: ignore[arg-type]
-        weights_t = policy.weight_matrix.T
-        n_envs = env.num_envs
+        shape = (env.num_envs, policy.action_dim)
         sigma = self.behaviour_scale
         correlated = self.exploration is not None and self.exploration.correlation > 0 and sigma > 0
         if correlated:
             assert self.exploration is not None
-            stream = self.exploration.noise(self._behaviour_noise, (n_envs, policy.action_dim))
-        noise = self._behaviour_noise.rows((n_envs, policy.action_dim), sigma) if sigma > 0 and not correlated else None
-        # Without callbacks, SB3 calls an empty ConvertCallback: skipping it (and the locals() it is
-        # handed) saves a tenth of the loop. Bound methods are looked up once: this runs every env step.
-        inert_callback = isinstance(callback, ConvertCallback) and callback.callback is None
-        feature_map, to_env_actions, record, step = policy.feature_map, policy.to_env_actions, buffer.steps.append, env.step
+            stream = self.exploration.noise(self._behaviour_noise, shape)
+        noise = self._behaviour_noise.rows(shape, sigma) if sigma > 0 and not correlated else None
         max_steps = self.n_steps if self.n_steps is not None else sys.maxsize
         max_episodes = self.n_episodes if self.n_steps is None else sys.maxsize
         episodes = steps = 0
         new_obs, dones = self._last_obs, self._last_episode_starts
         while steps < max_steps and episodes < max_episodes:
-            mean = phi.dot(weights_t)  # bitwise phi @ weights_t (both BLAS), at half the dispatch cost
+            mean = policy.mean_actions(phi)
             if correlated:
                 # β's mean given the noise so far is μ + ρx_{t-1}: what the stochastic gradient's weights need.
                 noise_now, offset = stream.step()
                 actions, behaviour_mean = mean + noise_now, mean + offset
             else:
                 actions, behaviour_mean = (mean if noise is None else mean + next(noise)), mean
-            new_obs, rewards, dones, infos = step(to_env_actions(actions))
-            self.num_timesteps += n_envs
+            new_obs, rewards, dones, infos = env.step(policy.to_env_actions(actions))
+            self.num_timesteps += env.num_envs
             steps += 1
-            if not inert_callback:
-                callback.update_locals(locals())
-                if not callback.on_step():
-                    # The env has moved on: the next trial starts from where it is.
-                    self._last_obs, self._last_episode_starts = new_obs, dones
-                    return False
-            phi = feature_map(new_obs)
-            record((new_obs, phi, behaviour_mean, actions, rewards))
-            # One env: indexing is a tenth of count_nonzero, the count and the test in one call.
-            finished = int(dones[0]) if n_envs == 1 else np.count_nonzero(dones)
+            callback.update_locals(locals())
+            if not callback.on_step():
+                # The env has moved on: the next trial starts from where it is.
+                self._last_obs, self._last_episode_starts = new_obs, dones
+                return False
+            phi = policy.feature_map(new_obs)
+            buffer.add(new_obs, phi, behaviour_mean, actions, rewards)
+            finished = np.count_nonzero(dones)
             if finished:
                 # Monitor reports episodes (and is_success) only in the infos of finished ones.
                 self._update_info_buffer(infos, dones)
@@ -551,8 +547,7 @@ class LinearPolicyGradient(BaseAlgorithm):
                 self._episode_num += finished
         self._last_obs, self._last_episode_starts = new_obs, dones  # type: ignore[assignment]
         self._last_phi, self._last_phi_of = phi, new_obs
-        if not inert_callback:
-            callback.update_locals(locals())
+        callback.update_locals(locals())
         callback.on_rollout_end()
         return True
 
@@ -617,7 +612,7 @@ class LinearPolicyGradient(BaseAlgorithm):
             vanilla = gradient()
             return DirectionEstimate(vanilla, vanilla, geometry, weights, fit.curvature)
 
-        theta = policy.theta  # updated in place through a local: setting a torch Module attribute costs more than the sum
+        theta = policy.theta  # updated in place: the policy's parameter array
         update = self.step_rule.step(theta.copy(), estimate_at)
         theta += update.delta
         if self.exploration is not None:
@@ -652,11 +647,11 @@ class LinearPolicyGradient(BaseAlgorithm):
         self._pending_diagnostics = None
         record = self.logger.record
         record("train/n_updates", self._n_updates, exclude="tensorboard")
-        record("train/gradient_norm", _norm(update.estimate.gradient))
-        record("train/direction_norm", _norm(update.estimate.direction))
+        record("train/gradient_norm", float(np.linalg.norm(update.estimate.gradient)))
+        record("train/direction_norm", float(np.linalg.norm(update.estimate.direction)))
         record("train/step_size", update.step_size)
-        record("train/step_norm", _norm(update.delta))
-        record("train/theta_norm", _norm(self.policy.theta))
+        record("train/step_norm", float(np.linalg.norm(update.delta)))
+        record("train/theta_norm", float(np.linalg.norm(self.policy.theta)))
         record("train/critic_condition_number", fit.condition_number)
         record("train/critic_fallbacks", self.policy.critic.n_fallbacks)
         record("train/guard_events", self.step_rule.guard_events)
@@ -667,58 +662,12 @@ class LinearPolicyGradient(BaseAlgorithm):
             for key, value in self.exploration.diagnostics().items():
                 record(f"train/{key}", value)
 
-    # ------------------------------------------------------------------ evaluation and logging
-
-    def _resolve_eval_env(self) -> gym.Env | None:
-        if self.eval_env is not None:
-            return self.eval_env
-        assert self.env is not None
-        spec = self.env.get_attr("spec", [0])[0]
-        if spec is not None:
-            # SB3's Monitor is recorded in the spec but cannot be re-made; evaluation needs none.
-            self.eval_env = gym.make(dataclasses.replace(spec, additional_wrappers=()))
-        elif isinstance(self.env, DummyVecEnv):
-            self.eval_env = copy.deepcopy(self.env.envs[0])
-        elif not self._warned_no_eval:
-            self._warned_no_eval = True
-            warnings.warn(
-                "No evaluation env: the training env has no spec and is not a DummyVecEnv. Pass eval_env=... "
-                "to get eval/discounted_return, or eval_freq=0 to silence this.",
-                UserWarning,
-                stacklevel=3,
-            )
-        return self.eval_env
-
-    def evaluate(self) -> dict[str, float] | None:
-        """
-        Evaluate the greedy policy ``μ_θ`` (the thesis's cumulative reward, §3.4), log it and append it to ``eval_history``.
-
-        :return: the evaluation record, or ``None`` without an evaluation env
-        """
-        eval_env = self._resolve_eval_env()
-        if eval_env is None:
-            return None
-        assert self._eval_rng is not None
-        if self._evaluator is None or self._evaluator.env is not eval_env:
-            self._evaluator = GreedyEvaluator(eval_env, actions_in_box=True)  # the policy clips its actions
-        result = self._evaluator(self.policy.greedy_actions(), self.n_eval_episodes, self.gamma, self._eval_rng)
-        mean, std = _mean_and_std(result.discounted_returns)
-        entry = {
-            "trial": self.n_trials,
-            "timesteps": self.num_timesteps,
-            "discounted_return": mean,
-            "discounted_return_std": std,
-            "mean_reward": _mean_and_std(result.returns)[0],
-        }
-        self.eval_history.append(entry)
-        self.logger.record("eval/discounted_return", entry["discounted_return"])
-        self.logger.record("eval/discounted_return_std", entry["discounted_return_std"])
-        self.logger.record("eval/mean_reward", entry["mean_reward"])
-        return entry
+    # ------------------------------------------------------------------ logging
 
     def dump_logs(self) -> None:
         """Write the ``train/``, ``time/`` and ``rollout/`` statistics and dump the logger."""
         assert self.ep_info_buffer is not None
+        self._dump_due = False
         self._record_train_diagnostics()
         time_elapsed = max((time.time_ns() - self.start_time) / 1e9, sys.float_info.epsilon)
         fps = int((self.num_timesteps - self._num_timesteps_at_start) / time_elapsed)

@@ -45,10 +45,9 @@ class TrialBuffer:
     """
     One trial's steps, kept as a list of the per-step arrays and stacked once per trial.
 
-    Appending one tuple per step costs a twentieth of writing five rows into preallocated
-    storage, and what is derived from the steps -- ``ψ(s_t)``, ``ψ(s_{t+1})`` -- is computed once
-    for the whole trial: ``ψ(s_{t+1})`` is the next step's ``ψ(s_t)``, except where an episode
-    ended. The arrays recorded must not be modified afterwards (a VecEnv returns fresh ones).
+    What is derived from the steps -- ``ψ(s_t)``, ``ψ(s_{t+1})`` -- is computed once for the whole
+    trial: ``ψ(s_{t+1})`` is the next step's ``ψ(s_t)``, except where an episode ended. The arrays
+    recorded must not be modified afterwards (a VecEnv returns fresh ones).
 
     :param feature_map: the policy features ``φ``, for the terminal observations of cut-off episodes
     """
@@ -84,7 +83,15 @@ class TrialBuffer:
         actions: np.ndarray,
         rewards: np.ndarray,
     ) -> None:
-        """Append one vectorised step (the loop appends to :attr:`steps` itself): one row per env."""
+        """
+        Append one vectorised step, one row per env.
+
+        :param new_observations: ``s_{t+1}``
+        :param new_phi: ``φ(s_{t+1})``
+        :param behaviour_mean: the behaviour policy's mean at ``s_t``
+        :param actions: the behaviour actions at ``s_t``, before clipping
+        :param rewards: ``r_t``
+        """
         self.steps.append((new_observations, new_phi, behaviour_mean, actions, rewards))
 
     def end_episodes(self, dones: np.ndarray, infos: list[dict[str, Any]]) -> None:

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import copy
 import dataclasses
-import math
 from typing import TYPE_CHECKING, Any
 
 import gymnasium as gym
@@ -26,19 +25,6 @@ if TYPE_CHECKING:
 EvalSeed = int | np.random.SeedSequence | np.random.Generator | None
 
 
-def _mean_and_std(values: np.ndarray) -> tuple[float, float]:
-    """
-    :return: ``values.mean()`` and ``values.std()`` of a 1-D array, with numpy's reductions in numpy's
-        order (so bitwise the same as theirs, and as the algorithm's own evaluation), without their
-        Python-level dispatch, which costs more than the rest of an evaluation's bookkeeping
-    """
-    count = len(values)
-    mean = np.add.reduce(values) / count
-    deviations = values - mean
-    deviations *= deviations
-    return float(mean), math.sqrt(np.add.reduce(deviations) / count)
-
-
 def summarise_evaluation(result: Evaluation) -> dict[str, float]:
     """
     :param result: the returns of greedy episodes
@@ -46,8 +32,11 @@ def summarise_evaluation(result: Evaluation) -> dict[str, float]:
         reward, Islam 2015, §3.4), ``discounted_return_std`` (their standard deviation) and
         ``mean_reward`` (mean undiscounted return, SB3's ``eval/mean_reward``)
     """
-    mean, std = _mean_and_std(result.discounted_returns)
-    return {"discounted_return": mean, "discounted_return_std": std, "mean_reward": _mean_and_std(result.returns)[0]}
+    return {
+        "discounted_return": float(np.mean(result.discounted_returns)),
+        "discounted_return_std": float(np.std(result.discounted_returns)),
+        "mean_reward": float(np.mean(result.returns)),
+    }
 
 
 def copy_training_env(env: VecEnv) -> gym.Env | None:
@@ -103,11 +92,9 @@ class GreedyEvalCallback(EventCallback):
 
     θ changes once per trial, after the trial's rollout (``train`` follows ``on_rollout_end``), so the
     callback evaluates the θ of ``model.n_trials`` completed trials when the next rollout starts, and
-    the final θ when training ends: the same θs, in the same order, as the algorithm's own evaluation
-    (``eval_freq`` of the model), whose values are therefore bitwise those of ``model.eval_history``
-    when both generators start alike. The ``eval/`` values of trial ``k`` reach the logger after the
-    dump that closes trial ``k`` (there is no callback hook between the update and the dump), so they
-    are written with the next dump.
+    the final θ when training ends. The model dumps the logger right after ``on_rollout_start`` (and
+    after ``on_training_end``), so the row that holds the ``train/`` values of trial ``k`` holds the
+    ``eval/`` values of the θ that trial produced.
 
     As in ``EvalCallback``, ``callback_on_new_best`` runs when the discounted return beats the best so
     far and ``callback_after_eval`` after every evaluation; they can stop training (for example SB3's
@@ -120,8 +107,8 @@ class GreedyEvalCallback(EventCallback):
     :param n_eval_episodes: episodes per evaluation
     :param seed: seed of the evaluation's start states and transition noise (anything
         ``np.random.default_rng`` takes). ``None`` takes the model's evaluation stream,
-        ``np.random.SeedSequence(model.seed).spawn(2)[1]``, so a seeded model's curve is reproducible
-        and the same as its built-in evaluation's (fresh entropy if the model has no seed)
+        ``np.random.SeedSequence(model.seed).spawn(2)[1]`` (the behaviour noise has the first child), so a
+        seeded model's curve is reproducible (fresh entropy if the model has no seed)
     :param callback_on_new_best: called when the discounted return is the best so far
     :param callback_after_eval: called after every evaluation
     :param verbose: 1 prints each evaluation
@@ -154,7 +141,7 @@ class GreedyEvalCallback(EventCallback):
         if callback_on_new_best is not None:
             callback_on_new_best.parent = self
         #: One record per evaluation: ``trial``, ``timesteps``, ``discounted_return``,
-        #: ``discounted_return_std``, ``mean_reward`` (the keys of the model's ``eval_history``).
+        #: ``discounted_return_std``, ``mean_reward``.
         self.history: list[dict[str, float]] = []
         #: The best and the last discounted return (SB3's names, which its stopping callbacks read).
         self.best_mean_reward = -np.inf
@@ -212,11 +199,9 @@ class GreedyEvalCallback(EventCallback):
 
         :return: the evaluation record
         """
-        assert self._evaluator is not None and self._rng is not None
         self._last_evaluated_trial = self.model.n_trials
-        result = self._evaluator(self.model.policy.greedy_actions(), self.n_eval_episodes, self.model.gamma, self._rng)
         entry: dict[str, float] = {"trial": self.model.n_trials, "timesteps": self.model.num_timesteps}
-        entry.update(summarise_evaluation(result))
+        entry.update(self._evaluate_policy())
         self.history.append(entry)
         for key in ("discounted_return", "discounted_return_std", "mean_reward"):
             self.logger.record(f"eval/{key}", entry[key])
@@ -235,6 +220,12 @@ class GreedyEvalCallback(EventCallback):
             continue_training = self._on_event() and continue_training
         self._continue_training = self._continue_training and continue_training
         return entry
+
+    def _evaluate_policy(self) -> dict[str, float]:
+        """:return: the statistics of the current greedy policy's episodes (see :func:`summarise_evaluation`)"""
+        assert self._evaluator is not None and self._rng is not None
+        result = self._evaluator(self.model.policy.greedy_actions(), self.n_eval_episodes, self.model.gamma, self._rng)
+        return summarise_evaluation(result)
 
     def update_child_locals(self, locals_: dict[str, Any]) -> None:
         super().update_child_locals(locals_)

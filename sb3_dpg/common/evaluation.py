@@ -74,9 +74,8 @@ class GreedyEvaluator:
     """
     Runs the greedy policy on one evaluation environment, repeatedly.
 
-    What does not change between evaluations -- whether the env has batch dynamics (a runtime
-    ``Protocol`` check costs more than a batched step) and the discount of each step -- is worked
-    out once, for an evaluation every trial.
+    What does not change between evaluations -- whether the env has batch dynamics and the
+    discount of each step -- is worked out once, for an evaluation every trial.
 
     :param env: the evaluation environment (not the training env)
     :param actions_in_box: the policies evaluated return actions inside the action box, so an MDP
@@ -154,9 +153,7 @@ def _evaluate_batch(
     rng: np.random.Generator,
 ) -> Evaluation:
     states = mdp.sample_initial_states(n_episodes, rng)
-    # Rewards are stored per step and summed once at the end: updating running sums, lengths and the
-    # alive mask every step cost a third of an evaluation. Row 0 stays zero, so the sequential sums
-    # (np.add.accumulate) add the same terms in the same order, from 0.0, as running sums would.
+    # Rewards are stored per step and summed over the steps once at the end (row 0 stays zero).
     rewards_by_step = np.zeros((horizon + 1, n_episodes))
     observe = mdp.observe
     if not getattr(mdp, "can_terminate", True):
@@ -186,8 +183,8 @@ def _evaluate_batch(
 
 
 def _returns(rewards_by_step: np.ndarray, discounts: np.ndarray, lengths: np.ndarray) -> Evaluation:
-    discounted = np.add.accumulate(rewards_by_step * discounts[:, None], axis=0)[-1]
-    undiscounted = np.add.accumulate(rewards_by_step, axis=0)[-1]
+    discounted = (rewards_by_step * discounts[:, None]).sum(axis=0)
+    undiscounted = rewards_by_step.sum(axis=0)
     return Evaluation(discounted, undiscounted, lengths)
 
 

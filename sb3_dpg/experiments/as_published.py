@@ -64,6 +64,7 @@ import numpy as np
 from gymnasium import spaces
 
 import sb3_dpg
+from sb3_dpg.common.callbacks import GreedyEvalCallback, copy_training_env, summarise_evaluation
 from sb3_dpg.common.evaluation import Evaluation, GreedyEvaluator, batch_dynamics_of
 from sb3_dpg.common.features import FeatureMap
 from sb3_dpg.common.lstd import CriticFit, LSTDQCritic
@@ -557,8 +558,10 @@ class Procedure:
     :param estimator: ``"trajectory"`` (the critic on the trial's transitions) or ``"author"`` (the
         code's rows; they have no successor states, so their critic is always :func:`next_row_td`)
     :param rejection: undo a step whose return estimate is lower than the one before it
-    :param evaluation: ``"loop"`` (``n_eval_episodes`` greedy episodes) or ``"author"`` (``H``
-        rollouts of the code's ``agent.policy``, noisy for SPG; the kept estimate under rejection)
+    :param evaluation: ``"loop"`` (the greedy episodes of a
+        :class:`~sb3_dpg.common.callbacks.GreedyEvalCallback`) or ``"author"`` (``H`` rollouts of the
+        code's ``agent.policy``, noisy for SPG; the kept estimate under rejection), what
+        :class:`AsPublishedEvalCallback` reports
     """
 
     noise: str = "gaussian"
@@ -633,9 +636,9 @@ class _AsPublishedAlgorithm:
     """
     The algorithm-side switches of :class:`Procedure`, for :class:`AsPublishedDPG` and
     :class:`AsPublishedSPG`: features, behaviour noise, the author's estimator, the rejection rule
-    and the author's evaluation. The smallest methods of the loop are overridden:
-    ``_policy_kwargs`` (features, critic), ``set_random_seed`` (noise), ``train`` (estimator,
-    rejection) and ``evaluate``.
+    and the return estimates of the author's evaluation (which :class:`AsPublishedEvalCallback`
+    reports). The smallest methods of the loop are overridden: ``_policy_kwargs`` (features, critic),
+    ``set_random_seed`` (noise, the estimates' generator) and ``train`` (estimator, rejection).
     """
 
     procedure: Procedure
@@ -644,7 +647,6 @@ class _AsPublishedAlgorithm:
     env: Any
     n_trials: int
     num_timesteps: int
-    eval_history: list[dict[str, float]]
     logger: Any
     gamma: float
 
@@ -671,20 +673,25 @@ class _AsPublishedAlgorithm:
         self._kept_estimate: Any = None
         self._rows_rng: np.random.Generator | None = None
         self._return_evaluator: GreedyEvaluator | None = None
+        self._return_rng: np.random.Generator | None = None
+        self._mdp_env: gym.Env | None = None
         self._mdp_cache: Any = None
         self.collect_greedy = bool(collect_greedy)
         self._collecting_greedy = False
 
     # ------------------------------------------------------------------ construction
 
+    def _copy_of_mdp(self) -> gym.Env:
+        """:return: a fresh copy of the training env, which the return estimates roll out on"""
+        if self._mdp_env is None:
+            self._mdp_env = copy_training_env(self.env)
+            if self._mdp_env is None:
+                raise ValueError("The as-published procedure needs the MDP: train on a DummyVecEnv or an env with a spec")
+        return self._mdp_env
+
     def _training_gym_env(self) -> gym.Env:
         envs = getattr(self.env, "envs", None)
-        if envs:
-            return envs[0]
-        eval_env = self._resolve_eval_env()  # type: ignore[attr-defined]
-        if eval_env is None:
-            raise ValueError("The as-published procedure needs the MDP: train on a DummyVecEnv or pass eval_env")
-        return eval_env
+        return envs[0] if envs else self._copy_of_mdp()
 
     def _author_features(self) -> FeatureMap | dict[str, Any]:
         """:return: the policy's feature map, or ``features_kwargs`` of the project's RBF"""
@@ -732,7 +739,9 @@ class _AsPublishedAlgorithm:
     def set_random_seed(self, seed: int | None = None) -> None:
         """
         The base class's seeding, then the author's generators: uniform behaviour noise (the same
-        seed stream as the Gaussian noise it replaces) and the rows of the author's estimator.
+        seed stream as the Gaussian noise it replaces), the return estimates (the stream a
+        :class:`~sb3_dpg.common.callbacks.GreedyEvalCallback` takes by default, which
+        :class:`AsPublishedEvalCallback` shares) and the rows of the author's estimator.
 
         :param seed: the seed
         """
@@ -740,6 +749,7 @@ class _AsPublishedAlgorithm:
         streams = np.random.SeedSequence(seed).spawn(3)
         if self.procedure.noise == "uniform":
             self._behaviour_noise = BlockUniformNoise(streams[0])
+        self._return_rng = np.random.default_rng(streams[1])
         self._rows_rng = np.random.default_rng(streams[2])
 
     # ------------------------------------------------------------------ the author's pieces
@@ -810,7 +820,7 @@ class _AsPublishedAlgorithm:
         :return: one :class:`~sb3_dpg.common.evaluation.Evaluation` of ``H`` rollouts per vector
         """
         policy = self.policy
-        env = self._resolve_eval_env()  # type: ignore[attr-defined]
+        env = self._copy_of_mdp()
         if self._return_evaluator is None or self._return_evaluator.env is not env:
             self._return_evaluator = GreedyEvaluator(env)
         assert self._return_evaluator.batched is not None, "the author's evaluation needs batch dynamics"
@@ -819,7 +829,8 @@ class _AsPublishedAlgorithm:
         weights = np.repeat(
             np.stack([theta.reshape(policy.action_dim, policy.n_features) for theta in thetas]), horizon, axis=0
         )
-        rng = self._eval_rng  # type: ignore[attr-defined]
+        rng = self._return_rng
+        assert rng is not None
         stochastic = isinstance(policy, LinearGaussianPolicy)
 
         def act(observations: np.ndarray) -> np.ndarray:
@@ -895,31 +906,23 @@ class _AsPublishedAlgorithm:
             self._kept_estimate = after
         self.logger.record("train/rejected_steps", self.n_rejected)
 
-    def evaluate(self) -> dict[str, float] | None:
-        """The loop's evaluation, or the author's: the kept estimate under rejection, else a fresh one."""
-        if self.procedure.evaluation != "author":
-            return super().evaluate()  # type: ignore[misc]
-        if not self.eval_history and self._initial_estimate is not None:
-            self.eval_history.append(self._entry(0, 0, self._initial_estimate))
-        kept = self._kept_estimate if self.procedure.rejection else None
-        result = kept if kept is not None else self._return_estimates(self.policy.theta)[0]
-        entry = self._entry(self.n_trials, self.num_timesteps, result)
-        self.eval_history.append(entry)
-        self.logger.record("eval/discounted_return", entry["discounted_return"])
-        return entry
+    def author_evaluation(self) -> list[Evaluation]:
+        """
+        The author's evaluation of the current θ: the kept estimate under rejection, else fresh
+        return estimates; preceded, at the first evaluation, by the estimate before learning.
 
-    @staticmethod
-    def _entry(trial: int, timesteps: int, result: Any) -> dict[str, float]:
-        return {
-            "trial": trial,
-            "timesteps": timesteps,
-            "discounted_return": float(np.mean(result.discounted_returns)),
-            "discounted_return_std": float(np.std(result.discounted_returns)),
-            "mean_reward": float(np.mean(result.returns)),
-        }
+        :return: the estimates to report, in order
+        """
+        reports = []
+        if self._initial_estimate is not None:
+            reports.append(self._initial_estimate)
+            self._initial_estimate = None
+        kept = self._kept_estimate if self.procedure.rejection else None
+        reports.append(kept if kept is not None else self._return_estimates(self.policy.theta)[0])
+        return reports
 
     def _excluded_save_params(self) -> list[str]:
-        return [*super()._excluded_save_params(), "_return_evaluator", "_mdp_cache"]  # type: ignore[misc]
+        return [*super()._excluded_save_params(), "_return_evaluator", "_mdp_env", "_mdp_cache"]  # type: ignore[misc]
 
 
 class AsPublishedDPG(_AsPublishedAlgorithm, DPG):
@@ -1016,6 +1019,33 @@ class AsPublishedSPG(_AsPublishedAlgorithm, SPG):
             **self._procedure_policy_kwargs(),
             "uniform_target": self.procedure.noise == "uniform",
         }
+
+
+class AsPublishedEvalCallback(GreedyEvalCallback):
+    """
+    The evaluation a :class:`Procedure` chooses, as a callback: a
+    :class:`~sb3_dpg.common.callbacks.GreedyEvalCallback` for ``evaluation="loop"``; for ``"author"``,
+    the code's return estimates (:meth:`AsPublishedDPG.author_evaluation`), with the estimate
+    before learning recorded as trial 0. Unless given a seed it draws from the model's generator of
+    return estimates, the one the rejection rule draws from too (one generator for both, as the
+    evaluation of the loop and the code's estimates shared one before evaluation became a callback).
+
+    :param kwargs: see :class:`~sb3_dpg.common.callbacks.GreedyEvalCallback`
+    """
+
+    model: Any
+
+    def _init_callback(self) -> None:
+        super()._init_callback()
+        if self.seed is None:
+            self._rng = self.model._return_rng
+
+    def _evaluate_policy(self) -> dict[str, float]:
+        if self.model.procedure.evaluation != "author":
+            return super()._evaluate_policy()
+        *before, now = self.model.author_evaluation()
+        self.history.extend({"trial": 0, "timesteps": 0, **summarise_evaluation(estimate)} for estimate in before)
+        return summarise_evaluation(now)
 
 
 # ================================================================================== configurations
@@ -1300,7 +1330,8 @@ def make_model(label: str, env: Any, seed: int | None = None, procedure: Procedu
     :param seed: the seed
     :param procedure: the switches; default :meth:`Procedure.published` (with the configuration's changes)
     :param overrides: constructor arguments that win
-    :return: an :class:`AsPublishedDPG` or :class:`AsPublishedSPG`, ready to ``learn``
+    :return: an :class:`AsPublishedDPG` or :class:`AsPublishedSPG`, ready to ``learn`` (with an
+        :class:`AsPublishedEvalCallback` for its learning curve)
     """
     config = author_config(label, env)
     kwargs = dict(config.kwargs)
@@ -1451,7 +1482,8 @@ def execute(run: Run) -> list[dict[str, Any]]:
     model = build_model(run)
     horizon = gym.spec(run.env_id).max_episode_steps
     assert horizon is not None
-    model.learn(run.trials * horizon)
+    evaluation = AsPublishedEvalCallback()
+    model.learn(run.trials * horizon, callback=evaluation)
     duration = time.perf_counter() - start
     prefix = {
         "run_id": run.run_id,
@@ -1463,7 +1495,7 @@ def execute(run: Run) -> list[dict[str, Any]]:
         "duration": round(duration, 3),
         "rejected": getattr(model, "n_rejected", 0),
     }
-    return [{**prefix, **entry} for entry in model.eval_history]
+    return [{**prefix, **entry} for entry in evaluation.history]
 
 
 _ROW_FIELDS = (

@@ -25,7 +25,7 @@ from typing import Any
 
 from sb3_dpg.common.planning import PROTOCOLS
 from sb3_dpg.experiments.results import SUMMARY_CSV
-from sb3_dpg.experiments.runner import canonical_name, check_env_id, merge_params, resolve_algorithm
+from sb3_dpg.experiments.runner import EVAL_PARAMS, canonical_name, check_env_id, merge_params, resolve_algorithm
 from sb3_dpg.experiments.sweep import ProgressPrinter, SweepResult, grid_specs, report_failures, run_sweep, set_dotted
 
 LEARNING_CURVE_PNG = "learning_curve.png"
@@ -153,6 +153,16 @@ def _run_settings(args: argparse.Namespace, parser: argparse.ArgumentParser, alg
             parser.error(f"--config {args.config}: {error.args[0] if error.args else error}")
         model_kwargs, env_kwargs = dict(config.model_kwargs), dict(config.env_kwargs)
         n_envs, file_timesteps = config.n_envs, config.n_timesteps
+        # A run records its curve with a GreedyEvalCallback: it takes that callback's settings from the file.
+        evaluation = config.greedy_eval_kwargs() or {}
+        others = [name for name, _ in config.callbacks if name != zoo.GREEDY_EVAL_CALLBACK]
+        unknown = sorted(set(evaluation) - set(EVAL_PARAMS))
+        if others or unknown:
+            parser.error(
+                f"--config {args.config}: a run's callback is the greedy evaluation, with {list(EVAL_PARAMS)} from the "
+                f"file's GreedyEvalCallback; the file has the callbacks {others} and the settings {unknown}"
+            )
+        model_kwargs.update(evaluation)
         if model_kwargs.get("policy") == "LinearPolicy":
             del model_kwargs["policy"]  # the default: left out, so the run ids are those of a run without --config
     env_kwargs.update(_params(args.env_kwarg, parser))

@@ -23,14 +23,18 @@ from stable_baselines3.common.vec_env import DummyVecEnv
 
 from sb3_dpg import ALGORITHMS, __version__
 from sb3_dpg.common.base_class import LinearPolicyGradient
+from sb3_dpg.common.callbacks import GreedyEvalCallback
 from sb3_dpg.common.planning import PROTOCOLS
 from sb3_dpg.experiments.configurations import FIGURE_4_22
 from sb3_dpg.experiments.results import MODELS_DIR, MONITOR_DIR, flatten_params
 
 #: Columns every row starts with; a parameter of the same name gets a ``param.`` prefix.
 RUN_COLUMNS = ("run_id", "config", "algorithm", "env", "seed", "total_timesteps")
-#: Columns of one greedy evaluation (``LinearPolicyGradient.eval_history``).
+#: Columns of one greedy evaluation (an entry of ``GreedyEvalCallback.history``).
 EVAL_COLUMNS = ("trial", "timesteps", "discounted_return", "discounted_return_std", "mean_reward")
+#: Run parameters that configure the run's :class:`~sb3_dpg.common.callbacks.GreedyEvalCallback`
+#: rather than the model (the learning curve, every trial by default).
+EVAL_PARAMS = ("eval_freq", "n_eval_episodes")
 
 # Constructor arguments a RunSpec sets itself.
 _RESERVED_PARAMS = ("env", "seed")
@@ -103,7 +107,8 @@ class RunSpec:
     :param env_id: a registered Gymnasium id (``"module:Env-v0"`` works too)
     :param seed: the model's seed
     :param total_timesteps: environment steps of ``learn``
-    :param params: constructor keyword arguments (merged into a Figure 4-22 configuration's)
+    :param params: constructor keyword arguments (merged into a Figure 4-22 configuration's), and
+        the evaluation's :data:`EVAL_PARAMS`
     :param env_kwargs: keyword arguments of ``gym.make``
     :param n_envs: training environments (a ``DummyVecEnv``)
     :param label: the configuration's name in tables and plots; presentation only, not part of
@@ -275,6 +280,15 @@ def make_run_env(spec: RunSpec, monitor_path: str | Path | None = None) -> Dummy
     return DummyVecEnv([factory(rank) for rank in range(spec.n_envs)])
 
 
+def split_params(params: Mapping[str, Any]) -> tuple[dict[str, Any], dict[str, Any]]:
+    """
+    :param params: a run's parameters
+    :return: the model's keyword arguments and the evaluation callback's (:data:`EVAL_PARAMS`)
+    """
+    model = {key: value for key, value in params.items() if key not in EVAL_PARAMS}
+    return model, {key: value for key, value in params.items() if key in EVAL_PARAMS}
+
+
 def make_run_model(spec: RunSpec, env: Any) -> LinearPolicyGradient:
     """
     :param spec: the run
@@ -282,7 +296,17 @@ def make_run_model(spec: RunSpec, env: Any) -> LinearPolicyGradient:
     :return: the model, seeded, ready to ``learn``
     """
     algorithm, kwargs = resolve_algorithm(spec.algorithm)
-    return ALGORITHMS[algorithm](env=env, seed=int(spec.seed), **merge_params(kwargs, spec.params))
+    model_params, _ = split_params(spec.params)
+    return ALGORITHMS[algorithm](env=env, seed=int(spec.seed), **merge_params(kwargs, model_params))
+
+
+def make_run_evaluation(spec: RunSpec) -> GreedyEvalCallback:
+    """
+    :param spec: the run
+    :return: the callback that records its learning curve: the greedy policy's discounted return,
+        every trial unless the run's ``eval_freq`` says otherwise, seeded from the model's seed
+    """
+    return GreedyEvalCallback(**split_params(spec.params)[1])
 
 
 def run(
@@ -319,7 +343,8 @@ def run(
         model = make_run_model(spec, env)
         if verbose:
             model.verbose = verbose
-        model.learn(total_timesteps=int(spec.total_timesteps), progress_bar=progress_bar)
+        evaluation = make_run_evaluation(spec)
+        model.learn(total_timesteps=int(spec.total_timesteps), callback=evaluation, progress_bar=progress_bar)
         model_path = None
         if save_model:
             assert out_dir is not None
@@ -329,7 +354,7 @@ def run(
     finally:
         env.close()
     prefix = spec.row_prefix()
-    rows = [{**prefix, **{column: entry.get(column) for column in EVAL_COLUMNS}} for entry in model.eval_history]
+    rows = [{**prefix, **{column: entry.get(column) for column in EVAL_COLUMNS}} for entry in evaluation.history]
     if monitor_path is not None:
         suffix = "" if spec.n_envs == 1 else "-0"
         monitor_path = monitor_path.with_name(f"{monitor_path.name}{suffix}.monitor.csv")

@@ -40,6 +40,7 @@ from optuna.trial import TrialState
 from stable_baselines3.common.callbacks import BaseCallback
 
 from sb3_dpg.common.base_class import LinearPolicyGradient
+from sb3_dpg.common.callbacks import GreedyEvalCallback
 from sb3_dpg.common.exploration import EXPLORATION_RULES
 from sb3_dpg.experiments.zoo import algorithm_class, load_config, zoo_name
 from sb3_dpg.spg import SPG
@@ -227,21 +228,23 @@ def _is_stochastic(cls: type[LinearPolicyGradient]) -> bool:
 
 class TrialReportCallback(BaseCallback):
     """
-    Report each greedy evaluation (``eval_history``) to the Optuna trial, at the trial index as the
-    step, and stop training once the pruner says so.
+    Report each greedy evaluation of a :class:`~sb3_dpg.common.callbacks.GreedyEvalCallback` to the
+    Optuna trial, at the trial index as the step, and stop training once the pruner says so.
 
     :param trial: the Optuna trial
+    :param evaluation: the callback whose ``history`` is reported (attach it to ``learn`` before this one)
     """
 
-    def __init__(self, trial: optuna.Trial) -> None:
+    def __init__(self, trial: optuna.Trial, evaluation: GreedyEvalCallback) -> None:
         super().__init__(verbose=0)
         self.trial = trial
+        self.evaluation = evaluation
         self.is_pruned = False
         self._n_reported = 0
 
     def _on_rollout_start(self) -> None:
         # The previous trial's evaluation (if any) has been appended by now.
-        history = self.model.eval_history
+        history = self.evaluation.history
         while self._n_reported < len(history) and not self.is_pruned:
             entry = history[self._n_reported]
             self._n_reported += 1
@@ -252,23 +255,22 @@ class TrialReportCallback(BaseCallback):
         return not self.is_pruned
 
 
-def score(model: LinearPolicyGradient, final_fraction: float = 0.2) -> float:
+def score(model: LinearPolicyGradient, evaluation: GreedyEvalCallback, final_fraction: float = 0.2) -> float:
     """
     The tuning objective: the mean discounted greedy return over the last ``final_fraction`` of
     the learning curve (at least its final point), which rewards reaching a good policy and
     staying there. The final policy is evaluated first if its last trial was not.
 
     :param model: a trained model
+    :param evaluation: the callback it was trained with
     :param final_fraction: the fraction of evaluations at the end of training that count, in (0, 1]
     :return: the score
     """
     if not 0 < final_fraction <= 1:
         raise ValueError(f"final_fraction must be in (0, 1], got {final_fraction}")
-    history = model.eval_history
+    history = evaluation.history
     if not history or history[-1]["trial"] != model.n_trials:
-        if model.evaluate() is None:
-            raise RuntimeError("The model has no evaluation env, so a trial cannot be scored: pass eval_env=...")
-        history = model.eval_history
+        evaluation.evaluate()
     n_last = max(math.ceil(final_fraction * len(history)), 1)
     return float(sum(entry["discounted_return"] for entry in history[-n_last:]) / n_last)
 
@@ -293,7 +295,7 @@ def objective(
     :param step_rule: the step rule to tune (default: the algorithm's own)
     :param seed: the model of trial ``k`` is seeded with ``seed + k`` (``None``: unseeded)
     :param hyperparams_overrides: raw rl-zoo hyperparameters that replace the entry's (e.g.
-        ``{"eval_freq": 5}``) and are not searched
+        ``{"callback": zoo.greedy_eval_entry(eval_freq=5)}``) and are not searched
     :param final_fraction: see :func:`score`
     :return: the score of the trained model
     """
@@ -301,15 +303,20 @@ def objective(
     sampled = sample_hyperparams(trial, algorithm, step_rule)
     model_seed = None if seed is None else seed + trial.number
     model = config.make_model(seed=model_seed, **sampled)
-    callback = TrialReportCallback(trial)
+    callbacks = config.make_callbacks()
+    evaluations = [callback for callback in callbacks if isinstance(callback, GreedyEvalCallback)]
+    if not evaluations:  # the objective is the learning curve: evaluate every trial
+        evaluations = [GreedyEvalCallback()]
+        callbacks.append(evaluations[0])
+    report = TrialReportCallback(trial, evaluations[0])
     try:
-        model.learn(config.budget(n_timesteps), callback=callback)
+        model.learn(config.budget(n_timesteps), callback=[*callbacks, report])
     finally:
         assert model.env is not None
         model.env.close()
-    if callback.is_pruned:
+    if report.is_pruned:
         raise optuna.TrialPruned()
-    return score(model, final_fraction)
+    return score(model, evaluations[0], final_fraction)
 
 
 # --------------------------------------------------------------------------------------------

@@ -3,8 +3,10 @@ The rl-zoo hyperparameter files shipped with sb3-dpg and the models they describ
 
 ``zoo_configs/<algo>.yml`` (installed as the package data ``sb3_dpg.zoo_configs``) holds one
 entry per environment in RL Baselines3 Zoo's format: ``n_timesteps``, ``policy``, an optional
-``n_envs`` / ``env_kwargs``, and the algorithm's constructor arguments, with ``policy_kwargs`` as
-the Python expression string rl-zoo evaluates (``"dict(features_kwargs=dict(n_centres=20))"``).
+``n_envs`` / ``env_kwargs``, the algorithm's constructor arguments, with ``policy_kwargs`` as
+the Python expression string rl-zoo evaluates (``"dict(features_kwargs=dict(n_centres=20))"``), and
+rl-zoo's ``callback`` entry: the greedy evaluation, a
+:class:`~sb3_dpg.common.callbacks.GreedyEvalCallback` with its ``eval_freq`` and ``n_eval_episodes``.
 The files are read with ``importlib.resources``, so they are found in an installed wheel as
 well as in a source checkout. The same files drive ``rl_zoo3`` (``sb3-dpg zoo train ...``, see
 :mod:`sb3_dpg.experiments.rl_zoo3_plugin`); this module needs no rl_zoo3 and turns an entry into
@@ -16,19 +18,22 @@ constructor arguments::
 
     config = load_config("andpg", "GridWorldMDP-v0")
     model = config.make_model(seed=0)
-    model.learn(config.n_timesteps)
+    callbacks = config.make_callbacks()  # the greedy evaluation: callbacks[0].history is the learning curve
+    model.learn(config.n_timesteps, callback=callbacks)
 """
 
 from __future__ import annotations
 
 import copy
 import dataclasses
+import importlib
 import os
 from importlib import resources
 from typing import TYPE_CHECKING, Any
 
 import gymnasium as gym
 import yaml
+from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.env_util import make_vec_env
 
 from sb3_dpg import ALGORITHMS
@@ -41,10 +46,13 @@ if TYPE_CHECKING:
 ZOO_CONFIG_PACKAGE = "sb3_dpg.zoo_configs"
 
 #: rl-zoo keys that set up the experiment rather than the algorithm's constructor.
-EXPERIMENT_KEYS = ("n_timesteps", "n_envs", "env_kwargs")
+EXPERIMENT_KEYS = ("n_timesteps", "n_envs", "env_kwargs", "callback")
 
-#: rl-zoo keys this module does not reproduce (wrappers, normalisation, callbacks): use rl_zoo3 for those.
-UNSUPPORTED_KEYS = ("normalize", "frame_stack", "env_wrapper", "vec_env_wrapper", "callback", "monitor_kwargs")
+#: rl-zoo keys this module does not reproduce (wrappers, normalisation): use rl_zoo3 for those.
+UNSUPPORTED_KEYS = ("normalize", "frame_stack", "env_wrapper", "vec_env_wrapper", "monitor_kwargs")
+
+#: The class path of the greedy evaluation in a ``callback`` entry.
+GREEDY_EVAL_CALLBACK = "sb3_dpg.common.callbacks.GreedyEvalCallback"
 
 # Names a policy_kwargs string may use. rl-zoo calls eval() with its module globals; the linear
 # policies need nothing beyond literals and dict/list/tuple, so nothing else is exposed.
@@ -149,6 +157,7 @@ class ZooConfig:
     :param n_envs: number of parallel environments
     :param env_kwargs: keyword arguments of ``gym.make``
     :param model_kwargs: the constructor's keyword arguments (``policy`` included), evaluated as rl-zoo does
+    :param callbacks: the ``callback`` entry as ``(class path, kwargs)`` pairs (:func:`parse_callbacks`)
     """
 
     algorithm: str
@@ -157,6 +166,7 @@ class ZooConfig:
     n_envs: int = 1
     env_kwargs: dict[str, Any] = dataclasses.field(default_factory=dict)
     model_kwargs: dict[str, Any] = dataclasses.field(default_factory=dict)
+    callbacks: list[tuple[str, dict[str, Any]]] = dataclasses.field(default_factory=list)
 
     def budget(self, n_timesteps: int | None = None) -> int:
         """
@@ -184,11 +194,54 @@ class ZooConfig:
         """
         :param seed: seed of the model and its environments
         :param verbose: the model's verbosity
-        :param overrides: constructor arguments that replace the file's (e.g. ``eval_freq=0``)
-        :return: the model on a fresh training env, ready to ``learn(self.n_timesteps)``
+        :param overrides: constructor arguments that replace the file's (e.g. ``behaviour_std=0.2``)
+        :return: the model on a fresh training env, ready to ``learn(self.n_timesteps, callback=self.make_callbacks())``
         """
         kwargs = {**self.model_kwargs, **overrides}
         return self.algorithm_class(env=self.make_env(seed), seed=seed, verbose=verbose, **kwargs)
+
+    def make_callbacks(self) -> list[BaseCallback]:
+        """:return: fresh instances of the entry's callbacks, in file order (as rl-zoo builds them)"""
+        callbacks = []
+        for name, kwargs in self.callbacks:
+            module, _, class_name = name.rpartition(".")
+            callbacks.append(getattr(importlib.import_module(module), class_name)(**kwargs))
+        return callbacks
+
+    def greedy_eval_kwargs(self) -> dict[str, Any] | None:
+        """:return: the keyword arguments of the entry's GreedyEvalCallback, or ``None`` if it has none"""
+        for name, kwargs in self.callbacks:
+            if name == GREEDY_EVAL_CALLBACK:
+                return dict(kwargs)
+        return None
+
+
+def parse_callbacks(value: Any) -> list[tuple[str, dict[str, Any]]]:
+    """
+    :param value: an rl-zoo ``callback`` entry: ``None``, a class path, ``{class path: kwargs}``, or a
+        list of those (rl_zoo3's ``get_callback_list`` syntax)
+    :return: ``(class path, kwargs)`` per callback
+    """
+    if value is None:
+        return []
+    parsed = []
+    for item in value if isinstance(value, list) else [value]:
+        if isinstance(item, str):
+            parsed.append((item, {}))
+        elif isinstance(item, dict) and len(item) == 1:
+            ((name, kwargs),) = item.items()
+            parsed.append((str(name), dict(kwargs or {})))
+        else:
+            raise ValueError(f"A callback entry is a class path or {{class path: kwargs}} (as in rl-zoo), got {item!r}")
+    return parsed
+
+
+def greedy_eval_entry(**kwargs: Any) -> list[dict[str, dict[str, Any]]]:
+    """
+    :param kwargs: the keyword arguments of :class:`~sb3_dpg.common.callbacks.GreedyEvalCallback`
+    :return: the rl-zoo ``callback`` entry of that callback alone, e.g. for ``load_config(..., callback=...)``
+    """
+    return [{GREEDY_EVAL_CALLBACK: kwargs}]
 
 
 def parse_policy_kwargs(value: Any) -> Any:
@@ -202,7 +255,8 @@ def parse_policy_kwargs(value: Any) -> Any:
 def hyperparams_to_config(algorithm: str, env_id: str, hyperparams: dict[str, Any]) -> ZooConfig:
     """
     Turn raw rl-zoo hyperparameters into a :class:`ZooConfig`, as rl-zoo's ``ExperimentManager``
-    preprocesses them: the experiment keys are taken out and a ``policy_kwargs`` string is evaluated.
+    preprocesses them: the experiment keys (and the ``callback`` entry) are taken out and a
+    ``policy_kwargs`` string is evaluated.
 
     :param algorithm: an algorithm name in any case
     :param env_id: the Gymnasium id
@@ -218,10 +272,11 @@ def hyperparams_to_config(algorithm: str, env_id: str, hyperparams: dict[str, An
     n_timesteps = hyperparams.pop("n_timesteps", None)
     n_envs = int(hyperparams.pop("n_envs", 1))
     env_kwargs = hyperparams.pop("env_kwargs", None) or {}
+    callbacks = parse_callbacks(hyperparams.pop("callback", None))
     if "policy_kwargs" in hyperparams:
         hyperparams["policy_kwargs"] = parse_policy_kwargs(hyperparams["policy_kwargs"])
     budget = None if n_timesteps is None else int(float(n_timesteps))
-    return ZooConfig(zoo_name(algorithm), env_id, budget, n_envs, env_kwargs, hyperparams)
+    return ZooConfig(zoo_name(algorithm), env_id, budget, n_envs, env_kwargs, hyperparams, callbacks)
 
 
 def load_config(
@@ -235,7 +290,7 @@ def load_config(
     :param path: a YAML file of the user's (see :func:`read_hyperparams`); default the algorithm's
         shipped ``zoo_configs/<algo>.yml``
     :param hyperparams_overrides: raw rl-zoo hyperparameters that replace the file's, like rl-zoo's
-        ``-params`` (e.g. ``n_timesteps=1000``)
+        ``-params`` (e.g. ``n_timesteps=1000``, or ``callback=greedy_eval_entry(n_eval_episodes=2)``)
     :return: the configuration
     """
     hyperparams = load_hyperparams(algorithm, env_id) if path is None else read_hyperparams(path, env_id)
@@ -251,9 +306,9 @@ def train(
     verbose: int = 0,
     path: str | os.PathLike[str] | None = None,
     **overrides: Any,
-) -> LinearPolicyGradient:
+) -> tuple[LinearPolicyGradient, list[BaseCallback]]:
     """
-    Build the model of a configuration file and train it.
+    Build the model of a configuration file and train it with the file's callbacks.
 
     :param algorithm: an algorithm name in any case
     :param env_id: a Gymnasium id with an entry in the file
@@ -262,9 +317,11 @@ def train(
     :param verbose: the model's verbosity
     :param path: the hyperparameter file (default the shipped one, see :func:`load_config`)
     :param overrides: constructor arguments that replace the file's
-    :return: the trained model
+    :return: the trained model and the callbacks it was trained with (the greedy evaluation's
+        ``history`` is the learning curve)
     """
     config = load_config(algorithm, env_id, path)
     budget = config.budget(n_timesteps)
     model = config.make_model(seed=seed, verbose=verbose, **overrides)
-    return model.learn(budget)
+    callbacks = config.make_callbacks()
+    return model.learn(budget, callback=callbacks), callbacks
