@@ -27,16 +27,16 @@ from sb3_dpg_envs.wrappers import scale_reward, widen_action_box
 @pytest.mark.parametrize("factor", [0.01, 100.0])
 def test_reward_scale_does_not_change_what_ndpg_learns(factor: float) -> None:
     # LSTD-Q is linear in the rewards and the trust-region step is normalised: θ is the same up to rounding.
-    plain = NDPG("ToyMDP-v0", seed=0, eval_freq=0).learn(1000)
-    scaled = NDPG(scale_reward(gym.make("ToyMDP-v0"), factor), seed=0, eval_freq=0).learn(1000)
+    plain = NDPG("ToyMDP-v0", seed=0).learn(1000)
+    scaled = NDPG(scale_reward(gym.make("ToyMDP-v0"), factor), seed=0).learn(1000)
     np.testing.assert_allclose(
         scaled.policy.theta, plain.policy.theta, rtol=1e-4, atol=1e-6
     )  # rounding differences, amplified over 50 trials
 
 
 def test_a_wider_action_box_does_not_change_what_ndpg_learns() -> None:
-    plain = NDPG("ToyMDP-v0", seed=0, eval_freq=0).learn(1000)
-    wide = NDPG(widen_action_box(gym.make("ToyMDP-v0"), 10.0), seed=0, eval_freq=0).learn(1000)
+    plain = NDPG("ToyMDP-v0", seed=0).learn(1000)
+    wide = NDPG(widen_action_box(gym.make("ToyMDP-v0"), 10.0), seed=0).learn(1000)
     np.testing.assert_allclose(
         wide.policy.theta, plain.policy.theta, rtol=1e-4, atol=1e-6
     )  # rounding differences, amplified over 50 trials
@@ -44,8 +44,8 @@ def test_a_wider_action_box_does_not_change_what_ndpg_learns() -> None:
 
 def test_the_thesis_decay_rule_is_not_scale_free() -> None:
     # The contrast the trust region removes: a/(t+b) steps scale with the rewards.
-    plain = NDPG("ToyMDP-v0", seed=0, eval_freq=0, **NDPG.thesis_settings).learn(400)
-    scaled = NDPG(scale_reward(gym.make("ToyMDP-v0"), 100.0), seed=0, eval_freq=0, **NDPG.thesis_settings).learn(400)
+    plain = NDPG("ToyMDP-v0", seed=0, **NDPG.thesis_settings).learn(400)
+    scaled = NDPG(scale_reward(gym.make("ToyMDP-v0"), 100.0), seed=0, **NDPG.thesis_settings).learn(400)
     assert np.linalg.norm(scaled.policy.theta) > 10 * np.linalg.norm(plain.policy.theta)
 
 
@@ -98,7 +98,7 @@ def test_no_step_along_a_direction_that_does_not_move_the_actions() -> None:
 
 
 def test_ndpg_does_not_freeze_with_theta_thrown_out_of_the_box() -> None:
-    model = NDPG("ToyMDP-v0", seed=0, eval_freq=0)
+    model = NDPG("ToyMDP-v0", seed=0)
     model.policy.theta[:] = 20.0  # μ = 20·Σφ: far beyond the box everywhere
     model.learn(400)
     phi = model.policy.feature_map(np.linspace(-3.5, 3.5, 50)[:, None])
@@ -119,7 +119,7 @@ def test_reward_centring_leaves_the_compatible_weights_unchanged_without_a_ridge
 
 
 def test_the_critic_window_refits_the_kept_trials_and_is_saved(tmp_path) -> None:
-    model = NDPG("ToyMDP-v0", seed=0, eval_freq=0, critic_window=3).learn(200)
+    model = NDPG("ToyMDP-v0", seed=0, critic_window=3).learn(200)
     assert len(model._critic_batches) == 3
     model.save(tmp_path / "model")
 
@@ -146,18 +146,17 @@ def test_a_window_with_forgetting_is_refused_with_the_way_out() -> None:
 
 
 def test_a_float_is_constant_exploration() -> None:
-    by_float = DPG("ToyMDP-v0", seed=0, eval_freq=0, **{**DPG.thesis_settings, "behaviour_std": 0.3})
+    by_float = DPG("ToyMDP-v0", seed=0, **{**DPG.thesis_settings, "behaviour_std": 0.3})
     by_name = DPG(
         "ToyMDP-v0",
         seed=0,
-        eval_freq=0,
         **{**DPG.thesis_settings, "behaviour_std": "constant", "behaviour_std_kwargs": dict(std=0.3)},
     )
     np.testing.assert_array_equal(by_float.learn(400).policy.theta, by_name.learn(400).policy.theta)
 
 
 def test_annealed_exploration_falls_linearly_over_the_planned_trials_and_is_logged(tmp_path) -> None:
-    model = NDPG("ToyMDP-v0", seed=0, eval_freq=0, log_interval=1)
+    model = NDPG("ToyMDP-v0", seed=0, log_interval=1)
     model.set_logger(configure(str(tmp_path), ["csv"]))
     model.learn(20 * 20)
     assert isinstance(model.exploration, AnnealedExploration)
@@ -181,12 +180,12 @@ def test_correlated_noise_has_the_stationary_std_and_the_lag_one_correlation() -
 
 
 def test_off_policy_spg_with_correlated_noise_learns_finite_theta() -> None:
-    model = SPG("ToyMDP-v0", behaviour_std=0.5, behaviour_std_kwargs=dict(correlation=0.8), seed=0, eval_freq=0)
+    model = SPG("ToyMDP-v0", behaviour_std=0.5, behaviour_std_kwargs=dict(correlation=0.8), seed=0)
     assert np.isfinite(model.learn(400).policy.theta).all() and np.any(model.policy.theta)
 
 
 def test_the_exploration_state_is_saved_with_the_model(tmp_path) -> None:
-    model = NDPG("ToyMDP-v0", seed=0, eval_freq=0, behaviour_std_kwargs=dict(correlation=0.5)).learn(200)
+    model = NDPG("ToyMDP-v0", seed=0, behaviour_std_kwargs=dict(correlation=0.5)).learn(200)
     model.save(tmp_path / "model")
     loaded = NDPG.load(tmp_path / "model")
     assert loaded.exploration.t == model.exploration.t == 10 and loaded.exploration.std == model.exploration.std
@@ -220,7 +219,7 @@ def test_a_new_exploration_rule_is_one_class_and_one_registration() -> None:
             return self.initial / 2**self.t
 
     try:
-        model = NDPG("ToyMDP-v0", behaviour_std="halving_test", seed=0, eval_freq=0).learn(60)
+        model = NDPG("ToyMDP-v0", behaviour_std="halving_test", seed=0).learn(60)
         assert model.exploration.std == pytest.approx(0.05)
         assert isinstance(make_exploration("halving_test"), Halving)
     finally:

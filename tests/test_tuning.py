@@ -70,9 +70,11 @@ def test_sampled_ranges_follow_the_thesis_grids() -> None:
         # The exploration rule and its keywords come from the registry; σ = 0 cannot learn, so it is not searched.
         rule = params["exploration"]
         assert rule in EXPLORATION_RULES
-        stds = [value for key, value in params.items() if key.startswith(f"{rule}.") and key != f"{rule}.correlation"]
+        time_scale = {f"{rule}.correlation", f"{rule}.correlation_time"}
+        stds = [value for key, value in params.items() if key.startswith(f"{rule}.") and key not in time_scale]
         assert stds and all(0.0 < value <= 1.0 for value in stds)
-        assert 0.0 <= params[f"{rule}.correlation"] < 1.0
+        assert 0.0 <= params.get(f"{rule}.correlation", 0.0) < 1.0 and params.get(f"{rule}.correlation_time", 1.0) > 0
+        assert time_scale & set(params)
         kwargs = tuning.convert_params({"step_rule": "decay", **params})
         assert kwargs["behaviour_std"] == rule and set(kwargs["behaviour_std_kwargs"]) == set(
             EXPLORATION_RULES[rule].search_space

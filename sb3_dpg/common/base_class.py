@@ -459,7 +459,7 @@ class LinearPolicyGradient(BaseAlgorithm):
         planned_trials = self.n_trials + self._planned_trials(total_timesteps - self.num_timesteps)
         self.step_rule.plan(planned_trials)
         if self.exploration is not None:
-            self.exploration.plan(planned_trials)
+            self.exploration.plan(planned_trials, self._episode_horizon() or self.n_steps)
         callback.on_training_start(locals(), globals())
         trials_at_start = self.n_trials
         self._dump_due = False

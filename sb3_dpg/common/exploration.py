@@ -11,7 +11,15 @@ a discretised Ornstein-Uhlenbeck process with stationary standard deviation ``σ
 Ornstein 1930; the exploration of DDPG, Lillicrap et al. 2016). ``ρ = 0`` is the thesis's white
 Gaussian noise (Islam 2015, §2.8). Correlated noise moves the state further from where the target
 policy would take it than white noise of the same size, which is what tasks with a distant reward
-(MountainCar) need. The deterministic policy gradient needs no behaviour density, so any ``ρ`` is
+(MountainCar) need.
+
+``ρ`` can be given, or set from the task's time scale: with ``correlation_time = c`` the noise's
+correlation time is the fraction ``c`` of the episode horizon ``H``, ``ρ = exp(-1 / (c H))``. White
+noise's effect on the state averages out as a task's control step gets finer (``H`` larger for the
+same task), noise with a correlation time fixed in episode time does not; this is the argument of
+Eberhard et al. (2023, "Pink noise is all you need", ICLR) that the noise's temporal correlation must
+match the task's, here with the OU process's single time constant tied to the horizon. ``c = 0.05``
+gives ``ρ ≈ 0.37`` on a 20-step episode and ``ρ ≈ 0.98`` on a 1,000-step one. The deterministic policy gradient needs no behaviour density, so any ``ρ`` is
 valid; the stochastic one weights samples by ``π/β`` with ``β``'s conditional density, a Gaussian
 of mean ``μ + ρ x_{t-1}`` and standard deviation ``√(1 - ρ²) σ_t``.
 
@@ -55,17 +63,28 @@ class Exploration(ABC):
     """
     Base class: the behaviour noise's ``σ_t`` (per trial) and correlation ``ρ``.
 
-    :param correlation: ``ρ ∈ [0, 1)``, the noise's correlation from one step to the next
+    :param correlation: ``ρ ∈ [0, 1)``, the noise's correlation from one step to the next (default 0)
+    :param correlation_time: instead of ``ρ``, the noise's correlation time as a fraction ``c > 0`` of
+        the episode horizon ``H``: ``ρ = exp(-1 / (c H))``, set when ``learn()`` plans the run (white
+        noise if the env has no time limit and trials have no fixed length)
     """
 
     name: ClassVar[str] = ""
     #: Optuna search space of the rule's keyword arguments: name -> (low, high, log scale).
     search_space: ClassVar[dict[str, tuple[float, float, bool]]] = {"correlation": (0.0, 0.99, False)}
 
-    def __init__(self, correlation: float = 0.0) -> None:
-        if not (isinstance(correlation, (int, float, np.floating)) and 0.0 <= correlation < 1.0):
+    def __init__(self, correlation: float | None = None, correlation_time: float | None = None) -> None:
+        if correlation is not None and not (isinstance(correlation, (int, float, np.floating)) and 0.0 <= correlation < 1.0):
             raise ValueError(f"correlation (ρ of the behaviour noise) must be in [0, 1), got {correlation!r}")
-        self.correlation = float(correlation)
+        if correlation_time is not None:
+            if not (isinstance(correlation_time, (int, float, np.floating)) and 0.0 < correlation_time < math.inf):
+                raise ValueError(
+                    f"correlation_time (a fraction of the episode horizon) must be a number > 0, got {correlation_time!r}"
+                )
+            if correlation is not None:
+                raise ValueError("Pass either correlation (ρ) or correlation_time (ρ from the horizon), not both")
+        self.correlation = float(correlation or 0.0)
+        self.correlation_time = None if correlation_time is None else float(correlation_time)
         self.t = 0
         self.total_trials: int | None = None
         self.state: np.ndarray | None = None  # x_{t-1}, one row per env
@@ -75,11 +94,19 @@ class Exploration(ABC):
     def std(self) -> float:
         """:return: ``σ_t``, the noise's standard deviation in the coming trial"""
 
-    def plan(self, total_trials: int) -> None:
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        # Files saved before correlation_time existed had a fixed ρ.
+        self.__dict__.update({"correlation_time": None, **state})
+
+    def plan(self, total_trials: int, horizon: int | None = None) -> None:
         """
         :param total_trials: the planned number of trials ``T`` (for rules tied to progress)
+        :param horizon: the episode horizon ``H`` in env steps (the time limit, else a trial's
+            ``n_steps``), or ``None`` if there is none: sets ``ρ`` when ``correlation_time`` is given
         """
         self.total_trials = max(int(total_trials), 1)
+        if self.correlation_time is not None:
+            self.correlation = 0.0 if not horizon else math.exp(-1.0 / (self.correlation_time * horizon))
 
     def end_trial(self) -> None:
         """Advance to the next trial (adaptive rules also read what the trial showed)."""
@@ -100,7 +127,7 @@ class Exploration(ABC):
 
     def diagnostics(self) -> dict[str, float]:
         """:return: values for the logger"""
-        return {"behaviour_std": self.std}
+        return {"behaviour_std": self.std, "behaviour_correlation": self.correlation}
 
 
 class NoiseStream:
@@ -145,6 +172,7 @@ class ConstantExploration(Exploration):
 
     :param std: ``σ >= 0`` (0 collects with the target policy itself)
     :param correlation: ``ρ``
+    :param correlation_time: ``ρ`` from the horizon instead (see :class:`Exploration`)
     """
 
     search_space: ClassVar[dict[str, tuple[float, float, bool]]] = {
@@ -152,8 +180,8 @@ class ConstantExploration(Exploration):
         **Exploration.search_space,
     }
 
-    def __init__(self, std: float = 0.4, correlation: float = 0.0) -> None:
-        super().__init__(correlation)
+    def __init__(self, std: float = 0.4, correlation: float | None = None, correlation_time: float | None = None) -> None:
+        super().__init__(correlation, correlation_time)
         _check_std("std", std)
         self._std = float(std)
 
@@ -173,18 +201,29 @@ class AnnealedExploration(Exploration):
     :param initial: ``σ_1``
     :param final: ``σ`` at the end of the schedule
     :param fraction: the share of the planned trials over which ``σ`` falls, in (0, 1]
-    :param correlation: ``ρ``
+    :param correlation: ``ρ`` (if given, instead of ``correlation_time``)
+    :param correlation_time: the noise's correlation time as a fraction of the episode horizon (see
+        :class:`Exploration`); by default 0.05, so that tasks with long episodes of fine control steps
+        (MountainCar) get correlated noise and short ones (the thesis's MDPs) nearly white noise
     """
 
     search_space: ClassVar[dict[str, tuple[float, float, bool]]] = {
         "initial": (0.1, 1.0, True),
         "final": (0.01, 0.4, True),
         "fraction": (0.1, 1.0, False),
-        **Exploration.search_space,
+        "correlation_time": (0.005, 0.5, True),
     }
 
-    def __init__(self, initial: float = 0.4, final: float = 0.1, fraction: float = 1.0, correlation: float = 0.0) -> None:
-        super().__init__(correlation)
+    def __init__(
+        self,
+        initial: float = 0.4,
+        final: float = 0.1,
+        fraction: float = 1.0,
+        correlation: float | None = None,
+        correlation_time: float | None = 0.05,
+    ) -> None:
+        # A ρ given explicitly replaces the default correlation time.
+        super().__init__(correlation, correlation_time if correlation is None else None)
         _check_std("initial", initial)
         _check_std("final", final)
         if not 0.0 < fraction <= 1.0:
