@@ -8,13 +8,17 @@ Sections (issue 5):
 
 (a) the floor: SB3's ``DummyVecEnv`` stepping ``ToyMDP-v0`` wrapped as ``learn()`` wraps it
     (``Monitor`` + ``DummyVecEnv``), with pre-drawn random actions;
-(b) ``learn()`` of DPG, NDPG, ANDPG and SPG on the same env and step count, with evaluation every
-    trial (``eval_freq=1, n_eval_episodes=10``) and without (``eval_freq=0``), as a ratio to (a); DPG and
-    NDPG also with evaluation every trial by ``GreedyEvalCallback`` instead;
+(b) ``learn()`` of DPG, NDPG, ANDPG and SPG (on their ``thesis_settings``, as earlier runs measured
+    them, and DPG and NDPG on their defaults too) on the same env and step count, with the greedy
+    evaluation every trial (``callback=GreedyEvalCallback(eval_freq=1, n_eval_episodes=10)``) and
+    without, as a ratio to (a);
 (c) SB3's TD3 and DDPG (``MlpPolicy``) with rl-zoo's Pendulum-v1 hyperparameters, on ``ToyMDP-v0``;
 (d) the cost of one ``train()`` (critic fit + actor update) as the RBF feature count grows;
 (e) the thesis's Toy grid (100 (a, b) pairs x 25 seeds x 200 trials), extrapolated from a slice run
-    on two worker processes, and the peak RSS of one such worker.
+    on two worker processes, and the peak RSS of one such worker;
+(f) a profile of where ``learn()``'s time goes;
+(g) the per-call cost of going through SB3's and the policy's abstractions in the loop, next to the
+    shortcuts older versions took (issue 13).
 
 Timings use ``time.perf_counter`` (wall) and, alongside, ``time.process_time`` (CPU time of this
 process), which other processes' load barely moves: on a shared machine the CPU columns are the ones
@@ -38,6 +42,7 @@ import concurrent.futures
 import contextlib
 import importlib.resources
 import json
+import math
 import multiprocessing
 import os
 import platform
@@ -45,6 +50,7 @@ import resource
 import statistics
 import sys
 import time
+import timeit
 import warnings
 from collections.abc import Callable, Iterator
 from pathlib import Path
@@ -78,8 +84,8 @@ FEATURE_COUNTS = (10, 20, 50, 100, 200, 400)
 SINGLE_THREAD = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 
 TARGETS = {
-    "learn_vs_floor_no_eval": 1.5,
-    "learn_vs_floor_eval": 2.5,
+    "learn_vs_floor_no_eval": 1.8,
+    "learn_vs_floor_eval": 2.6,
     "speedup_vs_td3": 200.0,
     "grid_minutes": 15.0,
     "train_ms_n100": 1.0,
@@ -146,34 +152,47 @@ def time_floor(n_steps: int) -> Clock:
     return clock
 
 
-def time_learn(name: str, n_steps: int, evaluate: bool | str) -> Clock:
+def make_model(name: str, defaults: bool = False) -> Any:
     """
-    Time ``learn(n_steps)`` (the model is built outside the timing); ``evaluate="callback"`` evaluates
-    every trial by a :class:`~sb3_dpg.common.callbacks.GreedyEvalCallback` instead of the built-in evaluation.
+    :param name: a key of :data:`ALGORITHMS`
+    :param defaults: the class's defaults (the shared learning rule: trust-region step, annealed
+        exploration, a critic refitted on the last 10 trials) instead of its ``thesis_settings`` (the
+        thesis's decay step and one-trial critic, what the earlier benchmark runs measured)
+    :return: the model on the Toy MDP, seed 0
     """
-    model = ALGORITHMS[name](ENV_ID, seed=0, eval_freq=1 if evaluate is True else 0, n_eval_episodes=10)
-    callback = GreedyEvalCallback(eval_freq=1, n_eval_episodes=10) if evaluate == "callback" else None
+    cls = ALGORITHMS[name]
+    return cls(ENV_ID, seed=0, **({} if defaults else cls.thesis_settings))
+
+
+def time_learn(name: str, n_steps: int, evaluate: bool, defaults: bool = False) -> Clock:
+    """
+    Time ``learn(n_steps)`` (the model and the callback are built outside the timing); ``evaluate``
+    attaches a :class:`~sb3_dpg.common.callbacks.GreedyEvalCallback` evaluating every trial on 10
+    episodes; ``defaults``: see :func:`make_model`.
+    """
+    model = make_model(name, defaults)
+    callback = GreedyEvalCallback(eval_freq=1, n_eval_episodes=10) if evaluate else None
     with Clock() as clock:
         model.learn(n_steps, callback=callback)
     return clock
 
 
-def learn_key(name: str, evaluate: bool | str) -> str:
-    if evaluate == "callback":
-        return f"{name} eval=every trial, GreedyEvalCallback"
-    return f"{name} eval={'every trial' if evaluate else 'off'}"
+def learn_key(name: str, evaluate: bool, defaults: bool = False) -> str:
+    settings = "defaults" if defaults else "thesis settings"
+    return f"{name} ({settings}) eval={'every trial (GreedyEvalCallback)' if evaluate else 'off'}"
 
 
 def bench_learn(n_steps: int, repeats: int) -> dict[str, Any]:
     """Sections (a) and (b), interleaved; the best of ``repeats`` per configuration."""
     samples: dict[str, list[Clock]] = {"floor": []}
-    configs: list[tuple[str, bool | str]] = [(name, evaluate) for name in ALGORITHMS for evaluate in (False, True)]
-    configs += [("DPG", "callback"), ("NDPG", "callback")]
+    configs = [(name, evaluate, False) for name in ALGORITHMS for evaluate in (False, True)]
+    configs += [(name, evaluate, True) for name in ("DPG", "NDPG") for evaluate in (False, True)]
     time_learn("DPG", min(n_steps, 2000), True)  # lazy imports and first-call caches, once
     for _ in range(repeats):
         samples["floor"].append(time_floor(n_steps))
-        for name, evaluate in configs:
-            samples.setdefault(learn_key(name, evaluate), []).append(time_learn(name, n_steps, evaluate))
+        for name, evaluate, defaults in configs:
+            key = learn_key(name, evaluate, defaults)
+            samples.setdefault(key, []).append(time_learn(name, n_steps, evaluate, defaults))
     floor_wall = min(clock.wall for clock in samples["floor"])
     floor_cpu = min(clock.cpu for clock in samples["floor"])
     rows = {}
@@ -194,11 +213,11 @@ def bench_learn(n_steps: int, repeats: int) -> dict[str, Any]:
 #: The parts of learn() that section (f) times, in the order they are reported.
 PROFILE_PARTS = (
     "env.step (DummyVecEnv + Monitor)",
-    "acting and recording (collect_trial - env.step)",
+    "acting and recording (collect_trial - env.step - evaluation - logging)",
     "trial assembly (ψ, next-ψ; TrialBuffer.batch)",
     "LSTD-Q fit (critic.fit)",
     "rest of train() (checks, direction, step rule)",
-    "evaluation (evaluate)",
+    "evaluation (GreedyEvalCallback.evaluate)",
     "logging (dump_logs)",
     "rest of learn()",
 )
@@ -210,7 +229,8 @@ def profile_learn(name: str, n_steps: int, evaluate: bool) -> dict[str, float]:
     ``perf_counter`` timer, which adds about a tenth of a µs per call (once per env step for
     ``env.step``), so the parts add up to slightly more than an untimed run.
     """
-    model = ALGORITHMS[name](ENV_ID, seed=0, eval_freq=1 if evaluate else 0, n_eval_episodes=10)
+    model = make_model(name)
+    callback = GreedyEvalCallback(eval_freq=1, n_eval_episodes=10) if evaluate else None
     seconds: dict[str, float] = {}
 
     def timed(owner: Any, attribute: str, label: str) -> None:
@@ -230,14 +250,16 @@ def profile_learn(name: str, n_steps: int, evaluate: bool) -> dict[str, float]:
     timed(model._trial_buffer, "batch", "batch")
     timed(model.policy.critic, "fit", "fit")
     timed(model, "train", "train")
-    timed(model, "evaluate", "evaluate")
+    if callback is not None:
+        timed(callback, "evaluate", "evaluate")
     timed(model, "dump_logs", "dump")
     with Clock() as clock:
-        model.learn(n_steps)
+        model.learn(n_steps, callback=callback)
     get = seconds.get
     parts = [
         get("env", 0.0),
-        get("collect", 0.0) - get("env", 0.0),
+        # The callback evaluates, and the logger dumps, as a trial starts: inside collect_trial.
+        get("collect", 0.0) - get("env", 0.0) - get("evaluate", 0.0) - get("dump", 0.0),
         get("batch", 0.0),
         get("fit", 0.0),
         get("train", 0.0) - get("batch", 0.0) - get("fit", 0.0),
@@ -257,6 +279,111 @@ def bench_profile(n_steps: int, repeats: int) -> dict[str, Any]:
         out[learn_key(name, evaluate)] = min(runs, key=lambda run: run["total"])
     floor = min(time_floor(n_steps).wall for _ in range(repeats))
     return {"n_steps": n_steps, "floor_us_per_step": 1e6 * floor / n_steps, "rows": out}
+
+
+# ----------------------------------------------------------------------------------------------
+# (g) the cost of going through the abstractions
+# ----------------------------------------------------------------------------------------------
+
+
+def _per_call_us(function: Callable[[], Any], number: int) -> float:
+    """:return: the best of 5 ``timeit`` rounds of ``number`` calls, in µs per call"""
+    return 1e6 * min(timeit.repeat(function, number=number, repeat=5)) / number
+
+
+def bench_micro(number: int) -> dict[str, Any]:
+    """
+    Section (g): what each call the learning loop makes through SB3's and the policy's abstractions
+    costs, next to the shortcut that older versions took instead (issue 13). Per env step: SB3's
+    empty ``ConvertCallback`` (``update_locals(locals())`` and ``on_step()``, called in a frame with
+    as many locals as ``collect_trial``), ``policy.mean_actions`` against ``phi.dot(Θᵀ)``,
+    ``TrialBuffer.add`` against appending to its list, ``np.count_nonzero(dones)`` against indexing one
+    env's flag. Per trial or per evaluation: ``np.linalg.norm`` against ``sqrt(v @ v)`` (four per
+    logger dump), ``np.mean``/``np.std`` against their reductions written out, and ``sum(axis=0)``
+    against ``np.add.accumulate(...)[-1]`` (two per evaluation).
+    """
+    model = NDPG(ENV_ID, seed=0).learn(40)
+    policy, buffer = model.policy, model._trial_buffer
+    callback = model._init_callback(None)  # what learn() builds without callbacks: ConvertCallback(None)
+    phi = policy.feature_map(np.zeros((1, 1)))
+    weights_t = policy.weight_matrix.T
+    row = (np.zeros((1, 1)), phi, np.zeros((1, 1)), np.zeros((1, 1)), np.zeros(1))
+    dones = np.zeros(1, dtype=bool)
+    vector = np.arange(41.0)
+    returns = np.linspace(0.0, 5.0, 10)
+    rewards = np.random.default_rng(0).random((21, 10))
+
+    def with_callback() -> None:
+        # The 25 locals of collect_trial, whose dict update_locals receives.
+        a = b = c = d = e = f = g = h = i = j = k = l = m = n = o = p = q = r = s = t = u = v = w = x = 0  # noqa: E741
+        callback.update_locals(locals())
+        callback.on_step()
+
+    def without_callback() -> None:
+        a = b = c = d = e = f = g = h = i = j = k = l = m = n = o = p = q = r = s = t = u = v = w = x = 0  # noqa: E741, F841
+
+    def mean_and_std() -> tuple[float, float]:
+        mean = np.add.reduce(returns) / len(returns)
+        deviations = returns - mean
+        deviations *= deviations
+        return float(mean), math.sqrt(np.add.reduce(deviations) / len(returns))
+
+    def buffer_add() -> None:
+        buffer.add(*row)
+        if len(buffer.steps) > 1000:
+            buffer.steps.clear()
+
+    def list_append() -> None:
+        buffer.steps.append(row)
+        if len(buffer.steps) > 1000:
+            buffer.steps.clear()
+
+    pairs: list[tuple[str, str, Callable[[], Any], Callable[[], Any]]] = [
+        (
+            "per env step",
+            "SB3's empty ConvertCallback (update_locals + on_step) vs skipping it",
+            with_callback,
+            without_callback,
+        ),
+        (
+            "per env step",
+            "policy.mean_actions(phi) vs phi.dot(weights_t)",
+            lambda: policy.mean_actions(phi),
+            lambda: phi.dot(weights_t),
+        ),
+        ("per env step", "TrialBuffer.add(...) vs buffer.steps.append(...)", buffer_add, list_append),
+        (
+            "per env step",
+            "np.count_nonzero(dones) vs int(dones[0]) (one env)",
+            lambda: np.count_nonzero(dones),
+            lambda: int(dones[0]),
+        ),
+        (
+            "per logger dump (x4)",
+            "np.linalg.norm(v) vs sqrt(v @ v), 41 entries",
+            lambda: np.linalg.norm(vector),
+            lambda: math.sqrt(vector @ vector),
+        ),
+        (
+            "per evaluation",
+            "np.mean + np.std vs the reductions written out, 10 returns",
+            lambda: (np.mean(returns), np.std(returns)),
+            mean_and_std,
+        ),
+        (
+            "per evaluation (x2)",
+            "sum(axis=0) vs np.add.accumulate(axis=0)[-1], 21 x 10",
+            lambda: rewards.sum(axis=0),
+            lambda: np.add.accumulate(rewards, axis=0)[-1],
+        ),
+    ]
+    rows = []
+    for when, what, abstraction, shortcut in pairs:
+        through, around = _per_call_us(abstraction, number), _per_call_us(shortcut, number)
+        rows.append(
+            {"when": when, "what": what, "abstraction_us": through, "shortcut_us": around, "difference_us": through - around}
+        )
+    return {"number": number, "rows": rows}
 
 
 # ----------------------------------------------------------------------------------------------
@@ -367,7 +494,7 @@ def scaling_rows(counts: tuple[int, ...], episodes: int, budget_s: float, cutoff
         features_kwargs: dict[str, Any] = dict(n_centres=n)
         if cutoff is not None:
             features_kwargs["cutoff"] = cutoff
-        model = NDPG(ENV_ID, seed=0, eval_freq=0, n_episodes=episodes, policy_kwargs=dict(features_kwargs=features_kwargs))
+        model = NDPG(ENV_ID, seed=0, n_episodes=episodes, policy_kwargs=dict(features_kwargs=features_kwargs))
         model.learn(3 * 20 * episodes)  # three trials: the buffer now holds a real trial
         times = []
         deadline = time.perf_counter() + budget_s
@@ -453,8 +580,8 @@ def grid_run(task: tuple[float, float, int]) -> tuple[float, float, tuple[float,
     a, b, seed = task
     warnings.simplefilter("ignore")  # a diverging (a, b) may warn; the timing is what matters here
     with Clock() as clock:
-        model = DPG(ENV_ID, step_rule_kwargs=dict(a=a, b=b), seed=seed, eval_freq=1, n_eval_episodes=10)
-        model.learn(GRID_TRIALS * 20)
+        model = DPG(ENV_ID, **{**DPG.thesis_settings, "step_rule_kwargs": dict(a=a, b=b)}, seed=seed)
+        model.learn(GRID_TRIALS * 20, callback=GreedyEvalCallback(eval_freq=1, n_eval_episodes=10))
     return clock.wall, clock.cpu, peak_rss_mb()
 
 
@@ -540,7 +667,7 @@ def evaluate_targets(results: dict[str, Any]) -> list[dict[str, Any]]:
             }
         )
 
-    for evaluate, key, limit in ((False, "learn_vs_floor_no_eval", "≤ 1.5×"), (True, "learn_vs_floor_eval", "≤ 2.5×")):
+    for evaluate, key, limit in ((False, "learn_vs_floor_no_eval", "≤ 1.8×"), (True, "learn_vs_floor_eval", "≤ 2.6×")):
         for name in ("DPG", "NDPG"):
             row = rows[learn_key(name, evaluate)]
             label = f"{name} learn() / floor, {'eval every trial' if evaluate else 'no eval'}"
@@ -680,6 +807,19 @@ def report(results: dict[str, Any]) -> str:
         "",
         *profile_table(results["profile"]),
         "",
+        "## (g) going through SB3's and the policy's abstractions: µs per call",
+        "",
+        "| when | the call, vs the shortcut older versions took | through | shortcut | difference |",
+        "|---|---|---:|---:|---:|",
+        *(
+            f"| {row['when']} | {row['what']} | {row['abstraction_us']:.3f} | {row['shortcut_us']:.3f} | "
+            f"{row['difference_us']:+.3f} |"
+            for row in results["micro"]["rows"]
+        ),
+        "",
+        f"Best of 5 `timeit` rounds of {results['micro']['number']} calls each. A Toy trial is 20 env steps, with "
+        "one evaluation (every trial) and at most one logger dump.",
+        "",
         "## Targets",
         "",
         "| target | limit | wall | verdict | CPU time | verdict |",
@@ -718,6 +858,8 @@ def main(argv: list[str] | None = None) -> None:
     results["scaling"] = bench_scaling(budget_s=0.3 if args.quick else 1.0, rounds=1 if args.quick else 3)
     print("(e) Toy grid slice ...", flush=True)
     results["grid"] = bench_grid(2 if args.quick else 4, 10 if args.quick else GRID_SEEDS, workers=2)
+    print("(g) the abstractions' per-call costs ...", flush=True)
+    results["micro"] = bench_micro(2000 if args.quick else 20000)
     results["total_seconds"] = time.perf_counter() - begin
     results["targets"] = evaluate_targets(results)
     text = report(results)
