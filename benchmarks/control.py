@@ -95,7 +95,6 @@ from threadpoolctl import threadpool_limits
 import sb3_dpg
 from sb3_dpg import ALGORITHMS as SB3_DPG_ALGORITHMS
 from sb3_dpg.common.base_class import LinearPolicyGradient
-from sb3_dpg.dpg import DPG
 from sb3_dpg_envs.lqr import LQR, expected_cost, fitted_gain, gain_of, optimal_gain, relative_gain_error
 from sb3_dpg_envs.wrappers import reward_factor_of
 
@@ -118,15 +117,12 @@ class Task:
     :param policy_kwargs: the sb3-dpg classes' ``policy_kwargs`` (the feature map); ``{}`` keeps
         the defaults (RBF centres over the observation box)
     :param curve_episodes: evaluation episodes per learning-curve point
-    :param exploration: ``behaviour_std_kwargs`` of the sb3-dpg classes that explore with a behaviour
-        policy (DPG, NDPG): the one learning-rule setting a task may change, and only where the note says why
     """
 
     group: str
     budget: int
     policy_kwargs: dict[str, Any]
     curve_episodes: int = 10
-    exploration: dict[str, Any] | None = None
 
 
 #: The tasks, keyed by env id: the one place where the sb3-dpg feature maps are chosen.
@@ -138,10 +134,7 @@ TASKS: dict[str, Task] = {
     "Pendulum-v1": Task(
         "classic", 20_000, dict(features="rbf", features_kwargs=dict(angle_pairs=[(0, 1)], n_centres=[11, 11]))
     ),
-    # Correlated noise (ρ = 0.95): white noise of any width does not swing the car out of the valley.
-    "MountainCarContinuous-v0": Task(
-        "classic", 50_000, dict(features_kwargs=dict(n_centres=5)), exploration=dict(correlation=0.95)
-    ),
+    "MountainCarContinuous-v0": Task("classic", 50_000, dict(features_kwargs=dict(n_centres=5))),
     "InvertedPendulum-v5": Task("mujoco", 20_000, LINEAR, curve_episodes=5),  # unbounded observations
     "Swimmer-v5": Task("mujoco", 50_000, LINEAR, curve_episodes=5),
     "ToyMDP-v0": Task("thesis", 4_000, {}),
@@ -162,9 +155,13 @@ TASKS: dict[str, Task] = {
 }
 
 PEER_CLASSES: dict[str, type[BaseAlgorithm]] = {"SAC": SAC, "TD3": TD3, "ARS": ARS}
-ALGORITHM_NAMES: tuple[str, ...] = (*SB3_DPG_ALGORITHMS, *PEER_CLASSES)
+#: NDPG with a fixed white-noise σ_β instead of its default exploration (annealed, correlated over 5 % of
+#: the horizon): the check that the default is no worse on a task than the best of these fixed σ.
+FIXED_STD_VARIANTS: dict[str, tuple[str, float]] = {f"NDPG σ={std:g}": ("NDPG", std) for std in (0.1, 0.2, 0.4)}
+ALGORITHM_NAMES: tuple[str, ...] = (*SB3_DPG_ALGORITHMS, *FIXED_STD_VARIANTS, *PEER_CLASSES)
 ALGORITHM_GROUPS: dict[str, tuple[str, ...]] = {
     "sb3-dpg": tuple(SB3_DPG_ALGORITHMS),
+    "fixed-std": tuple(FIXED_STD_VARIANTS),
     "peers": tuple(PEER_CLASSES),
     "all": ALGORITHM_NAMES,
 }
@@ -455,7 +452,8 @@ def run_one(spec: RunSpec, results_dir: Path) -> dict[str, Any]:
         if settings is not None:
             model = make_peer_model(spec.algo, train_env, settings, spec.seed)
         else:
-            model = make_sb3_dpg_model(SB3_DPG_ALGORITHMS[spec.algo], train_env, spec.hyperparameters, spec.seed)
+            class_name = FIXED_STD_VARIANTS[spec.algo][0] if spec.algo in FIXED_STD_VARIANTS else spec.algo
+            model = make_sb3_dpg_model(SB3_DPG_ALGORITHMS[class_name], train_env, spec.hyperparameters, spec.seed)
 
         def evaluate(n_episodes: int) -> np.ndarray:
             if isinstance(train_env, VecNormalize):
@@ -576,11 +574,11 @@ def plan(
                 if algo in PEER_CLASSES:
                     hyperparameters, source = zoo_entry(algo, env_id)
                     digest = peer_digest
+                elif algo in FIXED_STD_VARIANTS:
+                    hyperparameters = {"policy_kwargs": task.policy_kwargs, "behaviour_std": FIXED_STD_VARIANTS[algo][1]}
+                    source, digest = "sb3-dpg defaults but a fixed σ_β, TASKS features", sb3_dpg_digest
                 else:
                     hyperparameters = {"policy_kwargs": task.policy_kwargs}
-                    # The DPG family explores with a behaviour policy; SPG samples its own π by default.
-                    if task.exploration and issubclass(SB3_DPG_ALGORITHMS[algo], DPG):
-                        hyperparameters["behaviour_std_kwargs"] = task.exploration
                     source, digest = "sb3-dpg defaults, TASKS features", sb3_dpg_digest
                 specs.append(
                     RunSpec(
@@ -933,13 +931,50 @@ def report(
             gain = f"{_format(row['gain_error_mean'], row['gain_error_ci95'], 3)} ({row['gain_kind']}) | " if lqr else ""
             first = records_by_run[(env_id, algo)][0]
             source = row["hyperparameter_source"]
-            settings = "defaults" if row["family"] == "sb3-dpg" else f"{source}: {_hyperparameter_text(first)}"
+            if row["family"] != "sb3-dpg":
+                settings = f"{source}: {_hyperparameter_text(first)}"
+            else:
+                settings = "defaults" if algo not in FIXED_STD_VARIANTS else "defaults, `behaviour_std` fixed"
             lines.append(
                 f"| {algo} | {row['seeds']} | {_format(row['final_return_mean'], row['final_return_ci95'])} | {gain}"
                 f"{row['wall_s_mean']:.1f} | {row['cpu_s_mean']:.1f} | {settings} |"
             )
         lines += ["", f"![{env_id}](figures/{figure_name(env_id)})"]
+    lines += exploration_check(summary, tasks)
     return "\n".join(lines) + "\n"
+
+
+def exploration_check(summary: list[dict[str, Any]], tasks: Sequence[str]) -> list[str]:
+    """
+    :return: the markdown lines of the table comparing NDPG's default exploration with the best of the
+        fixed σ_β of :data:`FIXED_STD_VARIANTS`, per task (the higher return; on LQRs the smaller gain error)
+    """
+    rows = {(row["task"], row["algo"]): row for row in summary}
+    lines = [
+        "",
+        "## NDPG's default exploration against fixed σ",
+        "",
+        "NDPG's default (σ_β annealed 0.4 → 0.1, noise correlated over 5 % of the horizon) against the best of "
+        f"{', '.join(FIXED_STD_VARIANTS)} (white noise), each task with its own best: mean ± 95% CI over seeds; "
+        "on the LQRs the gain error (lower is better), elsewhere the final return.",
+        "",
+        "| task | default | best fixed σ | that fixed σ | default − best |",
+        "|---|---:|---:|---|---:|",
+    ]
+    for env_id in tasks:
+        default = rows.get((env_id, "NDPG"))
+        fixed = [rows[(env_id, algo)] for algo in FIXED_STD_VARIANTS if (env_id, algo) in rows]
+        if default is None or not fixed:
+            continue
+        key = "gain_error" if TASKS[env_id].group == "lqr" else "final_return"
+        sign = -1.0 if key == "gain_error" else 1.0
+        best = max(fixed, key=lambda row: sign * row[f"{key}_mean"])
+        lines.append(
+            f"| {env_id} | {_format(default[f'{key}_mean'], default[f'{key}_ci95'], 3)} | "
+            f"{_format(best[f'{key}_mean'], best[f'{key}_ci95'], 3)} | {best['algo']} | "
+            f"{default[f'{key}_mean'] - best[f'{key}_mean']:+.3g} |"
+        )
+    return lines if len(lines) > 7 else []
 
 
 def machine() -> dict[str, Any]:

@@ -1,6 +1,6 @@
 """
 σ_β over the trials and the greedy return, for NDPG's annealed exploration on the Toy MDP and on
-MountainCarContinuous-v0 (with the correlated noise of its zoo entry).
+MountainCarContinuous-v0 (NDPG's defaults: on both, the noise's correlation time is 5 % of the horizon).
 
     python scripts/exploration_figure.py --seeds 3 --out docs/figures/exploration.png
 
@@ -28,7 +28,7 @@ RUNS: dict[str, tuple[int, dict[str, Any], dict[str, Any]]] = {
     "ToyMDP-v0": (4_000, {}, dict(eval_freq=1, n_eval_episodes=10)),
     "MountainCarContinuous-v0": (
         50_000,
-        dict(behaviour_std_kwargs=dict(correlation=0.95), policy_kwargs=dict(features_kwargs=dict(n_centres=5))),
+        dict(policy_kwargs=dict(features_kwargs=dict(n_centres=5))),
         dict(eval_freq=2, n_eval_episodes=3),
     ),
 }

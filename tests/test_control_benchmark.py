@@ -164,3 +164,22 @@ def test_quick_run_on_a_mujoco_task(tmp_path: Path) -> None:
     runs = json.loads((tmp_path / "control_results" / "results.json").read_text())["runs"]
     # InvertedPendulum pays +1 per step alive: every episode returns at least 1.
     assert all(run["final_return_mean"] >= 1 for run in runs)
+
+
+def test_the_exploration_check_compares_the_default_with_the_best_fixed_std() -> None:
+    def row(task: str, algo: str, value: float, key: str) -> dict:
+        return {"task": task, "algo": algo, f"{key}_mean": value, f"{key}_ci95": 0.1}
+
+    fixed = list(control.FIXED_STD_VARIANTS)
+    summary = [
+        row("ToyMDP-v0", "NDPG", 19.0, "final_return"),
+        *(row("ToyMDP-v0", algo, value, "final_return") for algo, value in zip(fixed, (18.0, 19.5, 17.0))),
+        row("LQR1D-v0", "NDPG", 0.02, "gain_error"),
+        *(row("LQR1D-v0", algo, value, "gain_error") for algo, value in zip(fixed, (0.05, 0.01, 0.3))),
+    ]
+    lines = control.exploration_check(summary, ["ToyMDP-v0", "LQR1D-v0", "Pendulum-v1"])
+    table = [line for line in lines if line.startswith("| ToyMDP") or line.startswith("| LQR1D")]
+    # The best fixed σ: the highest return, and on an LQR the smallest gain error.
+    assert f"| {fixed[1]} | -0.5 |" in table[0] and f"| {fixed[1]} | +0.01 |" in table[1]
+    assert not any(line.startswith("| Pendulum") for line in lines)  # no runs, no row
+    assert control.exploration_check(summary[:1], ["ToyMDP-v0"]) == []

@@ -229,3 +229,34 @@ def test_a_new_exploration_rule_is_one_class_and_one_registration() -> None:
 def test_make_step_rule_builds_the_trust_region_by_name() -> None:
     rule = make_step_rule("trust_region", radius=0.05, newton=None)
     assert isinstance(rule, TrustRegionStep) and rule.radius == 0.05 and not rule.uses_curvature
+
+
+@pytest.mark.parametrize("sigma", [1.0, 0.01])
+def test_the_critics_action_model_does_not_shrink_with_the_exploration_noise(sigma: float) -> None:
+    # A bandit (γ = 0) with Q(s, a) = 2 + wᵀ(a - μ)φ(s) + ½h‖a - μ‖² exactly: least squares recovers w and h.
+    # The action features are fitted in units of σ (and the rewards centred), so the ridge weighs the same at
+    # σ = 0.01 as at 1.
+    from sb3_dpg.dpg.policies import LinearDeterministicPolicy
+
+    space = gym.spaces.Box(-1.0, 1.0, (2,))
+    policy = LinearDeterministicPolicy(
+        space,
+        gym.spaces.Box(-1.0, 1.0, (1,)),
+        features="linear",
+        gamma=0.0,
+        critic_curvature=True,
+        critic_forgetting=0.0,
+        critic_reward_centering=True,
+    )
+    rng = np.random.default_rng(0)
+    observations = rng.uniform(-1, 1, (400, 2))
+    phi = policy.feature_map(observations)
+    mean = policy.mean_actions(phi)
+    actions = mean + sigma * rng.standard_normal((400, 1))
+    true_w, true_h = np.array([0.5, -1.0, 0.3]), -4.0
+    offsets = actions - mean
+    rewards = 2.0 + (offsets * phi) @ true_w + 0.5 * true_h * offsets[:, 0] ** 2
+    psi = policy.value_map(observations)
+    fit, _ = policy.fit_critic_deferred(phi, psi, np.zeros_like(psi), rewards, actions, mean, sigma)
+    np.testing.assert_allclose(fit.compatible_weights, true_w, rtol=1e-2)
+    assert fit.curvature == pytest.approx(true_h, rel=1e-2)

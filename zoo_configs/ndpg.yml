@@ -137,7 +137,6 @@ Pendulum-v1:
         eval_freq: 10
         n_eval_episodes: 5
 
-# The one per-env exploration setting: correlated noise (ρ = 0.95), so the car swings out of the valley.
 MountainCarContinuous-v0:
   n_timesteps: 50000
   policy: LinearPolicy
@@ -158,8 +157,6 @@ MountainCarContinuous-v0:
   policy_kwargs: dict(features='rbf', features_kwargs=dict(n_centres=5), init_scale=0.0)
   critic_window: 10
   critic_reward_centering: true
-  behaviour_std_kwargs:
-    correlation: 0.95
   callback:
     - sb3_dpg.common.callbacks.GreedyEvalCallback:
         eval_freq: 10

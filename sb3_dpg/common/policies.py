@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 from abc import abstractmethod
 from collections.abc import Callable
 from typing import Any
@@ -365,10 +366,16 @@ class LinearPolicy(BasePolicy):
         # ½‖a - μ‖² is zero under the target policy at s', like the compatible features: it joins their block.
         offset = actions - mean
         curvature_feature = 0.5 * np.sum(offset * offset, axis=1, keepdims=True)
-        joint = self.critic.fit(np.concatenate([compatible, curvature_feature], axis=1), psi, next_psi, rewards, rho)
+        # The action features enter the fit in units of the offsets' RMS (about the behaviour σ), and their
+        # weights are converted back: the same model of Q, but the ridge weighs the same whatever σ is. In
+        # absolute units the features shrink with σ, and as σ anneals the ridge ends up holding the curvature.
+        unit = math.sqrt(float(np.mean(offset * offset))) or 1.0
+        joint = self.critic.fit(
+            np.concatenate([compatible / unit, curvature_feature / unit**2], axis=1), psi, next_psi, rewards, rho
+        )
         fit = dataclasses.replace(
             joint,
-            compatible_weights=joint.compatible_weights[: self.n_params],
-            curvature=float(joint.compatible_weights[self.n_params]),
+            compatible_weights=joint.compatible_weights[: self.n_params] / unit,
+            curvature=float(joint.compatible_weights[self.n_params]) / unit**2,
         )
         return fit, lambda: self.gradient(phi, compatible, fit.compatible_weights, rho)
