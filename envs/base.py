@@ -126,11 +126,7 @@ class BatchMDP(gym.Env[np.ndarray, np.ndarray], abc.ABC):
         if states.ndim != 2 or states.shape[1] != self.obs_dim:
             raise ValueError(f"states must have shape (n, {self.obs_dim}), got {states.shape}")
         n = states.shape[0]
-        # maximum/minimum rather than np.clip: same result, measurably cheaper on a batch of one.
-        actions = np.minimum(
-            np.maximum(np.asarray(actions, dtype=np.float64).reshape(n, self.act_dim), self._act_low),
-            self._act_high,
-        )
+        actions = np.clip(np.asarray(actions, dtype=np.float64).reshape(n, self.act_dim), self._act_low, self._act_high)
         return self.batch_step_unchecked(states, actions, rng)
 
     def batch_step_unchecked(

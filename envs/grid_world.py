@@ -109,6 +109,5 @@ class GridWorldMDP(BatchMDP):
         if self.noise_std > 0.0:
             next_states += self.noise_std * rng.standard_normal(next_states.shape)
         outside = np.abs(next_states) > self.bound
-        # An elementwise or of the two columns is several times cheaper than any(axis=1) here.
-        next_states[outside[:, 0] | outside[:, 1]] = 0.0
+        next_states[outside.any(axis=1)] = 0.0
         return next_states

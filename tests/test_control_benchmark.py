@@ -173,9 +173,9 @@ def test_the_exploration_check_compares_the_default_with_the_best_fixed_std() ->
     fixed = list(control.FIXED_STD_VARIANTS)
     summary = [
         row("ToyMDP-v0", "NDPG", 19.0, "final_return"),
-        *(row("ToyMDP-v0", algo, value, "final_return") for algo, value in zip(fixed, (18.0, 19.5, 17.0))),
+        *(row("ToyMDP-v0", algo, value, "final_return") for algo, value in zip(fixed, (18.0, 19.5, 17.0), strict=True)),
         row("LQR1D-v0", "NDPG", 0.02, "gain_error"),
-        *(row("LQR1D-v0", algo, value, "gain_error") for algo, value in zip(fixed, (0.05, 0.01, 0.3))),
+        *(row("LQR1D-v0", algo, value, "gain_error") for algo, value in zip(fixed, (0.05, 0.01, 0.3), strict=True)),
     ]
     lines = control.exploration_check(summary, ["ToyMDP-v0", "LQR1D-v0", "Pendulum-v1"])
     table = [line for line in lines if line.startswith("| ToyMDP") or line.startswith("| LQR1D")]

@@ -334,13 +334,17 @@ def test_set_random_seed_reproduces_training() -> None:
 # --------------------------------------------------------------------------------------------
 def test_sb3_evaluate_policy_agrees_with_greedy_evaluation() -> None:
     model = NDPG(TOY, seed=0)
-    evaluation = GreedyEvalCallback(n_eval_episodes=20)
+    evaluation = GreedyEvalCallback(n_eval_episodes=200, seed=0)
     model.learn(5 * HORIZON, callback=evaluation)
-    rewards, lengths = evaluate_policy(
-        model, Monitor(gym.make(TOY)), n_eval_episodes=10, deterministic=True, return_episode_rewards=True
-    )
-    assert lengths == [HORIZON] * 10
-    # SB3 steps episodes one by one; GreedyEvalCallback steps them as one batch.
-    assert np.mean(rewards) == pytest.approx(evaluation.history[-1]["mean_reward"], abs=0.5)
+    env = Monitor(gym.make(TOY))
+    env.reset(seed=1)
+    rewards, lengths = evaluate_policy(model, env, n_eval_episodes=100, deterministic=True, return_episode_rewards=True)
+    assert lengths == [HORIZON] * 100
+    # SB3 steps episodes one by one; GreedyEvalCallback steps them as one batch, with other noise: the two
+    # means of the same policy's returns agree within 4 standard errors of their difference.
+    greedy = evaluation.history[-1]
+    assert "mean_reward" in greedy
+    standard_error = math.sqrt(np.var(rewards) / 100 + np.var(rewards) / 200)
+    assert np.mean(rewards) == pytest.approx(greedy["mean_reward"], abs=4 * standard_error + 1e-9)
     mean_reward, std_reward = evaluate_policy(model, Monitor(gym.make(TOY)), n_eval_episodes=3)
     assert math.isfinite(mean_reward) and std_reward >= 0.0

@@ -372,8 +372,6 @@ class LinearPolicyGradient(BaseAlgorithm):
             self.observation_space, self.action_space, None, **{**self._policy_kwargs(), **self.policy_kwargs}
         )
         self._trial_buffer = TrialBuffer(self.policy.feature_map)
-        self._last_phi: np.ndarray | None = None  # φ(_last_phi_of), reused while that is still _last_obs
-        self._last_phi_of: Any = None
         self._pending_diagnostics: tuple[StepUpdate, CriticFit, int] | None = None
         # The critic's window of recent trials is saved with the model, so a loaded model refits the same data.
         kept = self.__dict__.get("_critic_batches", ())
@@ -392,7 +390,7 @@ class LinearPolicyGradient(BaseAlgorithm):
         self._behaviour_noise = BlockNormalNoise(np.random.SeedSequence(seed).spawn(2)[0])
 
     def _excluded_save_params(self) -> list[str]:
-        transient = ["_trial_buffer", "_last_phi", "_last_phi_of", "_pending_diagnostics", "_dump_due"]
+        transient = ["_trial_buffer", "_pending_diagnostics", "_dump_due"]
         return [*super()._excluded_save_params(), *transient]
 
     @classmethod
@@ -502,10 +500,7 @@ class LinearPolicyGradient(BaseAlgorithm):
         callback.on_rollout_start()
         if self._dump_due:
             self.dump_logs()
-        if self._last_phi_of is not self._last_obs:
-            # A new observation object: the first trial, or SB3 has reset the env (set_env, learn(reset_num_timesteps=True)).
-            self._last_phi, self._last_phi_of = policy.feature_map(self._last_obs), self._last_obs
-        phi = self._last_phi
+        phi = policy.feature_map(self._last_obs)
         buffer.reset(self._last_obs, phi)  # type: ignore[arg-type]
         shape = (env.num_envs, policy.action_dim)
         sigma = self.behaviour_scale
@@ -546,7 +541,6 @@ class LinearPolicyGradient(BaseAlgorithm):
                 episodes += finished
                 self._episode_num += finished
         self._last_obs, self._last_episode_starts = new_obs, dones  # type: ignore[assignment]
-        self._last_phi, self._last_phi_of = phi, new_obs
         callback.update_locals(locals())
         callback.on_rollout_end()
         return True

@@ -11,7 +11,9 @@ a discretised Ornstein-Uhlenbeck process with stationary standard deviation ``σ
 Ornstein 1930; the exploration of DDPG, Lillicrap et al. 2016). ``ρ = 0`` is the thesis's white
 Gaussian noise (Islam 2015, §2.8). Correlated noise moves the state further from where the target
 policy would take it than white noise of the same size, which is what tasks with a distant reward
-(MountainCar) need.
+(MountainCar) need. The deterministic policy gradient needs no behaviour density, so any ``ρ`` is
+valid; the stochastic one weights samples by ``π/β`` with ``β``'s conditional density, a Gaussian
+of mean ``μ + ρ x_{t-1}`` and standard deviation ``√(1 - ρ²) σ_t``.
 
 ``ρ`` can be given, or set from the task's time scale: with ``correlation_time = c`` the noise's
 correlation time is the fraction ``c`` of the episode horizon ``H``, ``ρ = exp(-1 / (c H))``. White
@@ -19,9 +21,7 @@ noise's effect on the state averages out as a task's control step gets finer (``
 same task), noise with a correlation time fixed in episode time does not; this is the argument of
 Eberhard et al. (2023, "Pink noise is all you need", ICLR) that the noise's temporal correlation must
 match the task's, here with the OU process's single time constant tied to the horizon. ``c = 0.05``
-gives ``ρ ≈ 0.37`` on a 20-step episode and ``ρ ≈ 0.98`` on a 1,000-step one. The deterministic policy gradient needs no behaviour density, so any ``ρ`` is
-valid; the stochastic one weights samples by ``π/β`` with ``β``'s conditional density, a Gaussian
-of mean ``μ + ρ x_{t-1}`` and standard deviation ``√(1 - ρ²) σ_t``.
+gives ``ρ ≈ 0.37`` on a 20-step episode and ``ρ ≈ 0.98`` on a 1,000-step one.
 
 Rules are registered by name in :data:`EXPLORATION_RULES` (``behaviour_std="anneal"``); a float is
 :class:`ConstantExploration`. Their state (trial counter, the noise ``x``) is saved with the model.

@@ -762,8 +762,7 @@ class AnglePairs:
         #: for each output dimension, the observation dim it copies or the ``(cos, sin)`` pair it is the angle of
         self.sources: list[int | tuple[int, int]] = [first.get(d, d) for d in range(obs_dim) if d in first or d not in used]
         self.output_dim = len(self.sources)
-        # The outputs as runs of basic slices, which index one observation several times faster than index
-        # arrays (this runs every env step): ("angle", output, cos, sin) or ("copy", output, input, length).
+        # The outputs as runs of basic slices: ("angle", output, cos, sin) or ("copy", output, input, length).
         self._segments: list[tuple[str, int, int, int]] = []
         for k, source in enumerate(self.sources):
             if isinstance(source, tuple):

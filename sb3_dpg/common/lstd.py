@@ -169,8 +169,7 @@ class LSTDQCritic:
             b = b - self._centre(weighted, sample_weights, rewards)
         if self.ridge:
             A = A.copy()
-            # A strided view of the diagonal: a tenth of the cost of fancy indexing with diag_indices_from.
-            A.ravel()[:: A.shape[0] + 1] += self.ridge
+            A[np.diag_indices_from(A)] += self.ridge
         solution, rcond, fallback = self._solve(A, b)
         return self._finish(solution, 1.0 / rcond if rcond > 0 else np.inf, fallback)
 

@@ -107,8 +107,6 @@ class LinearPolicy(BasePolicy):
         low, high = action_space.low.astype(np.float64), action_space.high.astype(np.float64)
         self.action_centre = (high + low) / 2
         self.action_half_width = (high - low) / 2
-        self._unit_half_width = bool(np.all(self.action_half_width == 1.0))
-        self._unit_box = self._unit_half_width and not np.any(self.action_centre)
         self._action_bounds = (low, high)
         # Rounding is monotone, so if the ends of [-1, 1] map exactly onto the bounds, every action
         # lands inside them; otherwise (some float64 boxes) centre ± half-width is one ulp outside.
@@ -205,19 +203,7 @@ class LinearPolicy(BasePolicy):
         :param actions: policy actions in the normalised box ``[-1, 1]^m`` (may lie outside it)
         :return: the env's actions: clipped to ``[-1, 1]`` and mapped affinely onto the action box
         """
-        # This runs every env step. One action inside the box (NaN fails the test) needs no clipping;
-        # otherwise minimum(maximum(.)) is np.clip's result (NaN included) at half its dispatch cost.
-        # A unit half-width needs no product (1·a is a), nor a zero centre a sum.
-        if actions.size == 1 and -1.0 <= actions.item() <= 1.0:
-            clipped = actions.copy()  # a new array, as clipping gives: the caller keeps ``actions``
-        else:
-            clipped = np.minimum(np.maximum(actions, -1.0), 1.0)
-        if self._unit_box:
-            return clipped
-        if self._unit_half_width:
-            env_actions = self.action_centre + clipped
-        else:
-            env_actions = self.action_centre + self.action_half_width * clipped
+        env_actions = self.action_centre + self.action_half_width * np.clip(actions, -1.0, 1.0)
         if self._clip_env_actions:
             np.clip(env_actions, *self._action_bounds, out=env_actions)
         return env_actions
