@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import itertools
 import math
+import re
+from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -309,3 +311,63 @@ def test_claim_verdicts_follow_the_intervals() -> None:
     assert gain["verdict"] == "holds" and gain["ci_low"] > 0
     on_the_text_s_mdp = values.assign(env="ToyMDP-v0", late=[4.96] * 3 + [16.0] * 3)
     assert evaluate_claim(CLAIMS["1"], on_the_text_s_mdp, "published")[0]["verdict"] == "fails"  # 4.96 vs 6.88
+
+
+# ------------------------------------------------------------------------------------------ the pages
+
+DOCS = Path(__file__).resolve().parents[1] / "docs"
+#: The figures docs/RESULTS.md shows beside their as-published reruns (the issue's list).
+AS_PUBLISHED_IN_RESULTS = ("4-5", "4-11", "4-19", "4-20", "4-21", "4-22", "4-23", "4-24", "4-25")
+
+
+def _github_anchor(heading: str) -> str:
+    # GitHub's heading ids: lower case, punctuation dropped (letters of any script, digits, "_", "-" kept),
+    # each space a hyphen.
+    return re.sub(r"[^\w\- ]", "", heading.strip().lower()).replace(" ", "-")
+
+
+def _anchors(page: Path) -> set[str]:
+    return {_github_anchor(line.lstrip("#")) for line in page.read_text(encoding="utf-8").splitlines() if line.startswith("#")}
+
+
+def _section(text: str, figure: str) -> str:
+    start = re.search(rf"(?m)^### Figure {re.escape(figure)} — .*$", text)
+    assert start is not None, f"RESULTS.md has no section for Figure {figure}"
+    following = re.search(r"(?m)^#{1,3} ", text[start.end() :])
+    return text[start.end() : start.end() + following.start()] if following else text[start.end() :]
+
+
+def test_github_anchor_of_a_heading() -> None:
+    assert _github_anchor(" σ = 0 as published (claim 1)") == "σ--0-as-published-claim-1"
+    assert _github_anchor("Figures 4-19, 4-20 — the Toy comparisons") == "figures-4-19-4-20--the-toy-comparisons"
+
+
+def test_results_page_shows_each_figure_as_published() -> None:
+    text = (DOCS / "RESULTS.md").read_text(encoding="utf-8")
+    for figure in AS_PUBLISHED_IN_RESULTS:
+        section = _section(text, figure)
+        image = f"figures/as-published-{figure}.png"
+        assert image in section and (DOCS / image).is_file(), figure
+        # after the recipe's prose, so that `sb3-dpg reproduce --write-docs` leaves it alone
+        assert section.index("**As published**") > section.index("**Thesis:**"), figure
+
+
+def test_results_claims_table_has_a_why_column() -> None:
+    text = (DOCS / "RESULTS.md").read_text(encoding="utf-8")
+    table = text[text.index("## The six claims of the thesis's chapter 4") :].split("\n\n")[1].splitlines()
+    assert table[0].startswith("| # | claim | verdict | evidence | why")
+    rows = [line for line in table[2:] if line.startswith("| ")]
+    assert [row.split("|")[1].strip() for row in rows] == ["1", "2", "3", "4", "5", "6"]
+    assert all(row.count(" | ") == table[0].count(" | ") and row.split("|")[5].strip() for row in rows)
+
+
+@pytest.mark.parametrize("page", ["RESULTS.md", "AS_PUBLISHED.md"])
+def test_links_to_the_as_published_page_resolve(page: str) -> None:
+    anchors = {"AS_PUBLISHED.md": _anchors(DOCS / "AS_PUBLISHED.md"), "RESULTS.md": _anchors(DOCS / "RESULTS.md")}
+    text = (DOCS / page).read_text(encoding="utf-8")
+    links = re.findall(r"\]\((AS_PUBLISHED\.md|RESULTS\.md)?#([^)]+)\)", text)
+    assert links, page
+    for target, anchor in links:
+        assert anchor in anchors[target or page], f"{page}: {target or page}#{anchor} has no heading"
+    for image in re.findall(r"\]\((figures/[^)]+\.png)\)", text):
+        assert (DOCS / image).is_file(), f"{page}: {image} is missing"
