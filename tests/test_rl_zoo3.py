@@ -24,8 +24,9 @@ from rl_zoo3.hyperparams_opt import HYPERPARAMS_CONVERTER, HYPERPARAMS_SAMPLER
 from rl_zoo3.utils import ALGOS
 
 from sb3_dpg import ALGORITHMS, NDPG
+from sb3_dpg.common.step_rules import STEP_RULE_SEARCH_SPACES
 from sb3_dpg.experiments import rl_zoo3_plugin, zoo
-from sb3_dpg.experiments.tuning import STEP_RULE_PARAMS, convert_params, default_step_rule
+from sb3_dpg.experiments.tuning import convert_params, default_step_rule
 
 ZOO_ALGORITHMS = tuple(name.lower() for name in ALGORITHMS)
 PLUGIN = [sys.executable, "-m", "sb3_dpg.experiments.rl_zoo3_plugin"]
@@ -200,4 +201,4 @@ def test_rl_zoo_optimize_shares_a_journal_study(zoo_runs: dict[str, Path]) -> No
     loaded = manager.load_trial(str(storage), "ndpg-toy", trial_id=1)
     assert loaded == convert_params(study.trials[1].params)
     step_rule = default_step_rule(NDPG)  # the rule the study tunes
-    assert loaded["step_rule"] == step_rule and set(loaded["step_rule_kwargs"]) == set(STEP_RULE_PARAMS[step_rule])
+    assert loaded["step_rule"] == step_rule and set(loaded["step_rule_kwargs"]) == set(STEP_RULE_SEARCH_SPACES[step_rule])

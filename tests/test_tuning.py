@@ -18,6 +18,7 @@ from optuna.trial import TrialState  # noqa: E402
 from sb3_dpg import ALGORITHMS, make_step_rule  # noqa: E402
 from sb3_dpg.common.callbacks import GreedyEvalCallback  # noqa: E402
 from sb3_dpg.common.exploration import EXPLORATION_RULES  # noqa: E402
+from sb3_dpg.common.step_rules import STEP_RULE_SEARCH_SPACES, STEP_RULES, register_step_rule  # noqa: E402
 from sb3_dpg.experiments import tuning, zoo  # noqa: E402
 from sb3_dpg.experiments.cli import main  # noqa: E402
 
@@ -42,7 +43,7 @@ def test_sampled_hyperparams_build_a_working_model(algorithm: str) -> None:
     default_rule = tuning.default_step_rule(cls)
     assert type(cls("ToyMDP-v0").step_rule) is type(make_step_rule(default_rule))
     assert kwargs["step_rule"] == default_rule
-    assert set(kwargs["step_rule_kwargs"]) == set(tuning.STEP_RULE_PARAMS[default_rule])
+    assert set(kwargs["step_rule_kwargs"]) == set(STEP_RULE_SEARCH_SPACES[default_rule])
     exploration = "policy_std" if "spg" in algorithm else "behaviour_std"
     assert exploration in kwargs and kwargs["n_steps"] is None
     model = zoo.load_config(algorithm, "ToyMDP-v0").make_model(seed=0, **kwargs)
@@ -52,7 +53,7 @@ def test_sampled_hyperparams_build_a_working_model(algorithm: str) -> None:
     assert np.all(np.isfinite(model.policy.theta))
 
 
-@pytest.mark.parametrize("step_rule", list(tuning.STEP_RULE_PARAMS))
+@pytest.mark.parametrize("step_rule", list(STEP_RULE_SEARCH_SPACES))
 def test_every_step_rule_has_a_sampler(step_rule: str) -> None:
     trial = ask(seed=1)
     kwargs = tuning.sample_hyperparams(trial, "dpg", step_rule=step_rule)
@@ -186,3 +187,25 @@ def test_two_worker_processes_finish_one_shared_study(tmp_path: Path) -> None:
     assert sorted(trial.number for trial in complete) == list(range(6))
     assert Counter(trial.user_attrs["worker"] for trial in complete) == {"worker-1": 3, "worker-2": 3}
     assert all(np.isfinite(trial.value) for trial in complete)
+
+
+def test_a_registered_step_rule_with_a_search_space_is_tunable() -> None:
+    # One class and one registration: the tuner samples the new rule's keywords from its search space.
+    from sb3_dpg.common.step_rules import GradientAscent, make_schedule
+
+    @register_step_rule("halved_test", search_space={"initial": (0.01, 1.0, True), "halve": [True, False]})
+    def halved(initial: float = 0.1, halve: bool = True, max_step_norm: float | None = None) -> GradientAscent:
+        return GradientAscent(make_schedule("constant", learning_rate=initial / (2 if halve else 1)), max_step_norm)
+
+    try:
+        study = optuna.create_study(sampler=optuna.samplers.RandomSampler(seed=0))
+        params = tuning.sample_params(study.ask(), "dpg", step_rule="halved_test")
+        assert 0.01 <= params["initial"] <= 1.0 and params["halve"] in (True, False)
+        kwargs = tuning.convert_params(params)
+        assert kwargs["step_rule"] == "halved_test" and set(kwargs["step_rule_kwargs"]) == {"initial", "halve"}
+        model = zoo.load_config("dpg", "ToyMDP-v0").make_model(seed=0, **kwargs)
+        assert np.isfinite(model.learn(40).policy.theta).all()
+    finally:
+        del STEP_RULES["halved_test"], STEP_RULE_SEARCH_SPACES["halved_test"]
+    with pytest.raises(ValueError, match="register_step_rule"):
+        tuning.sample_params(optuna.create_study().ask(), "dpg", step_rule="no_such_rule")

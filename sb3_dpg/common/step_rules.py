@@ -574,13 +574,25 @@ def _check_positive(name: str, value: float) -> None:
 #: arguments (a :class:`StepRule` subclass, or a factory). Register a new rule with :func:`register_step_rule`.
 STEP_RULES: dict[str, Callable[..., StepRule]] = {}
 
+#: A tunable keyword argument's range: ``(low, high, log_scale)`` for a float, or a list of choices.
+SearchRange = tuple[float, float, bool] | list[Any]
 
-def register_step_rule(name: str) -> Callable[[Callable[..., StepRule]], Callable[..., StepRule]]:
+#: The Optuna search space of each registered rule's keyword arguments (``sb3-dpg tune`` samples from
+#: it); a rule registered without one cannot be tuned.
+STEP_RULE_SEARCH_SPACES: dict[str, dict[str, SearchRange]] = {}
+
+
+def register_step_rule(
+    name: str, search_space: dict[str, SearchRange] | None = None
+) -> Callable[[Callable[..., StepRule]], Callable[..., StepRule]]:
     """
     Register a step rule (a :class:`StepRule` subclass or a factory) under ``name``, so that
-    ``step_rule=name`` with ``step_rule_kwargs`` builds it.
+    ``step_rule=name`` with ``step_rule_kwargs`` builds it, from Python, rl-zoo YAML and the tuner.
 
     :param name: the rule's name
+    :param search_space: the rule's keyword arguments that ``sb3-dpg tune`` samples, each with its
+        range (``(low, high, log_scale)``) or its choices (a list); default: the rule's class
+        attribute ``search_space``, if any
     :return: a decorator that registers and returns its argument
     """
 
@@ -588,6 +600,9 @@ def register_step_rule(name: str) -> Callable[[Callable[..., StepRule]], Callabl
         if name in STEP_RULES:
             raise ValueError(f"A step rule named {name!r} is already registered")
         STEP_RULES[name] = rule
+        space = search_space if search_space is not None else getattr(rule, "search_space", None)
+        if space is not None:
+            STEP_RULE_SEARCH_SPACES[name] = dict(space)
         return rule
 
     return register
@@ -617,12 +632,20 @@ def _momentum(rule_class: type[ClassicalMomentum]) -> Callable[..., StepRule]:
     return make
 
 
-for _name in ("constant", "decay", "modified", "adaptive_initial"):
-    register_step_rule(_name)(_plain_ascent(_name))
-register_step_rule("adaptive")(AdaptiveStep)
-register_step_rule("momentum")(_momentum(ClassicalMomentum))
-register_step_rule("nesterov")(_momentum(NesterovMomentum))
-register_step_rule("trust_region")(TrustRegionStep)
+# The search spaces follow the thesis's grids (a, b of the decay; c of the adaptive rule) and, for the
+# trust region, its radius in half-widths of the action box.
+_MOMENTUM_SPACE: dict[str, SearchRange] = {"momentum": [0.9, 0.99, 0.995, 0.999], "b": (10.0, 1000.0, True)}
+for _name, _space in (
+    ("constant", {"learning_rate": (1e-4, 1.0, True)}),
+    ("decay", {"a": (0.1, 200.0, True), "b": (10.0, 1000.0, True)}),
+    ("modified", {"initial": (1e-3, 10.0, True)}),
+    ("adaptive_initial", {}),
+):
+    register_step_rule(_name, _space)(_plain_ascent(_name))
+register_step_rule("adaptive", {"c": (1 / 64, 512.0, True), "max_step_norm": (0.05, 5.0, True)})(AdaptiveStep)
+register_step_rule("momentum", _MOMENTUM_SPACE)(_momentum(ClassicalMomentum))
+register_step_rule("nesterov", _MOMENTUM_SPACE)(_momentum(NesterovMomentum))
+register_step_rule("trust_region", {"radius": (0.01, 1.0, True), "decay_trials": (1.0, 1000.0, True)})(TrustRegionStep)
 
 
 def make_step_rule(step_rule: str | StepRule | StepSchedule | float = "decay", **kwargs: Any) -> StepRule:

@@ -42,20 +42,9 @@ from stable_baselines3.common.callbacks import BaseCallback
 from sb3_dpg.common.base_class import LinearPolicyGradient
 from sb3_dpg.common.callbacks import GreedyEvalCallback
 from sb3_dpg.common.exploration import EXPLORATION_RULES
+from sb3_dpg.common.step_rules import STEP_RULE_SEARCH_SPACES
 from sb3_dpg.experiments.zoo import algorithm_class, load_config, zoo_name
 from sb3_dpg.spg import SPG
-
-#: The trial parameters each step rule samples; :func:`convert_params` gathers them into ``step_rule_kwargs``.
-STEP_RULE_PARAMS: dict[str, tuple[str, ...]] = {
-    "constant": ("learning_rate",),
-    "decay": ("a", "b"),
-    "modified": ("initial",),
-    "adaptive_initial": (),
-    "adaptive": ("c", "max_step_norm"),
-    "momentum": ("momentum", "b"),
-    "nesterov": ("momentum", "b"),
-    "trust_region": ("radius", "decay_trials"),
-}
 
 #: Trial parameters that are constructor arguments as they are.
 MODEL_PARAMS = (
@@ -82,35 +71,26 @@ COUNTED_STATES = (TrialState.COMPLETE, TrialState.PRUNED, TrialState.RUNNING)
 
 def sample_step_rule_params(trial: optuna.Trial, step_rule: str) -> dict[str, Any]:
     """
-    Sample the parameters of one step rule. The ranges follow the thesis's grids: ``a`` and ``b``
-    of ``a/(t+b)`` span §2.9's ``a ∈ [1, 200]``, ``b ∈ [10, 1000]`` (widened below 1 for the
-    natural direction), Matsubara's ``c`` spans Fig. 4-7's 1/64 ... 512, momentum §2.13's values.
+    Sample a step rule's keyword arguments from its registered search space
+    (:data:`~sb3_dpg.common.step_rules.STEP_RULE_SEARCH_SPACES`).
 
     :param trial: the Optuna trial
-    :param step_rule: a name of :data:`STEP_RULE_PARAMS`
+    :param step_rule: a registered step rule with a search space
     :return: flat trial parameters (``step_rule`` included, as a one-choice categorical, so
-        ``trial.params`` alone can be converted back)
+        ``trial.params`` holds everything :func:`convert_params` needs)
     """
-    if step_rule not in STEP_RULE_PARAMS:
-        raise ValueError(f"No sampler for step_rule {step_rule!r}; choose one of {list(STEP_RULE_PARAMS)}")
+    if step_rule not in STEP_RULE_SEARCH_SPACES:
+        raise ValueError(
+            f"No search space for step_rule {step_rule!r}; choose one of {sorted(STEP_RULE_SEARCH_SPACES)} "
+            "or register the rule with register_step_rule(name, search_space=...)"
+        )
     params: dict[str, Any] = {"step_rule": trial.suggest_categorical("step_rule", [step_rule])}
-    if step_rule == "constant":
-        params["learning_rate"] = trial.suggest_float("learning_rate", 1e-4, 1.0, log=True)
-    elif step_rule == "decay":
-        params["a"] = trial.suggest_float("a", 0.1, 200.0, log=True)
-        params["b"] = trial.suggest_float("b", 10.0, 1000.0, log=True)
-    elif step_rule == "modified":
-        params["initial"] = trial.suggest_float("initial", 1e-3, 10.0, log=True)
-    elif step_rule == "adaptive":
-        params["c"] = trial.suggest_float("c", 1 / 64, 512.0, log=True)
-        params["max_step_norm"] = trial.suggest_float("max_step_norm", 0.05, 5.0, log=True)
-    elif step_rule in ("momentum", "nesterov"):
-        params["momentum"] = trial.suggest_categorical("momentum", [0.9, 0.99, 0.995, 0.999])
-        params["b"] = trial.suggest_float("b", 10.0, 1000.0, log=True)
-    elif step_rule == "trust_region":
-        # The RMS change of the mean action per trial, in half-widths of the action box, and its decay.
-        params["radius"] = trial.suggest_float("radius", 0.01, 1.0, log=True)
-        params["decay_trials"] = trial.suggest_float("decay_trials", 1.0, 1000.0, log=True)
+    for name, space in STEP_RULE_SEARCH_SPACES[step_rule].items():
+        if isinstance(space, list):
+            params[name] = trial.suggest_categorical(name, space)
+        else:
+            low, high, log = space
+            params[name] = trial.suggest_float(name, low, high, log=log)
     return params
 
 
@@ -158,9 +138,9 @@ def convert_params(params: dict[str, Any]) -> dict[str, Any]:
     """
     params = dict(params)
     step_rule = params.pop("step_rule")
-    if step_rule not in STEP_RULE_PARAMS:
+    if step_rule not in STEP_RULE_SEARCH_SPACES:
         raise ValueError(f"Unknown step_rule {step_rule!r} in the trial parameters")
-    step_rule_kwargs = {name: params.pop(name) for name in STEP_RULE_PARAMS[step_rule] if name in params}
+    step_rule_kwargs = {name: params.pop(name) for name in STEP_RULE_SEARCH_SPACES[step_rule] if name in params}
     exploration = params.pop("exploration", None)
     if exploration is not None:
         prefix = f"{exploration}."
