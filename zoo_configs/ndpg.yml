@@ -157,6 +157,7 @@ MountainCarContinuous-v0:
   policy_kwargs: dict(features='rbf', features_kwargs=dict(n_centres=5), init_scale=0.0)
   critic_window: 10
   critic_reward_centering: true
+  behaviour_std_kwargs: null
   callback:
     - sb3_dpg.common.callbacks.GreedyEvalCallback:
         eval_freq: 10
