@@ -298,8 +298,8 @@ def make_sb3_dpg_model(
 
     :param algo_class: the sb3-dpg class
     :param env: the training env
-    :param hyperparameters: the task's ``policy_kwargs`` and, for the classes that explore with a
-        behaviour policy, its ``behaviour_std_kwargs`` (:data:`TASKS`)
+    :param hyperparameters: the task's ``policy_kwargs`` (:data:`TASKS`) and, for a run of
+        :data:`FIXED_STD_VARIANTS`, its fixed ``behaviour_std``
     :param seed: the run's seed
     :return: the model
     """
