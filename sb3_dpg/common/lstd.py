@@ -89,6 +89,7 @@ class LSTDQCritic:
         self.A = np.zeros((size, size))
         self.b = np.zeros(size)
         self.A_inv = np.eye(size) / ridge if recursive else np.zeros((0, 0))
+        self._ridge_matrix = ridge * np.eye(size)  # λI
         self.weights = np.zeros(size)
         self.reward_centering = reward_centering
         # Σρf and [Σρ, Σρr] of the statistics kept: b - r̄ Σρf is b of the centred rewards.
@@ -158,7 +159,7 @@ class LSTDQCritic:
         weighted = features if sample_weights is None else features * sample_weights[:, None]
         if self.recursive:
             return self._fit_recursive(features, weighted, next_value, rewards)
-        # The statistics are formed in place in the saved arrays; the ridge goes on a copy.
+        # The statistics are formed in place in the saved arrays, which keep them without the ridge.
         A = np.matmul(weighted.T, features, out=self.A)
         A[:, self.n_compatible :] -= self.gamma * (weighted.T @ next_value)
         b = np.matmul(weighted.T, rewards, out=self.b)
@@ -168,8 +169,7 @@ class LSTDQCritic:
         if self.reward_centering:
             b = b - self._centre(weighted, sample_weights, rewards)
         if self.ridge:
-            A = A.copy()
-            A[np.diag_indices_from(A)] += self.ridge
+            A = A + self._ridge_matrix
         solution, rcond, fallback = self._solve(A, b)
         return self._finish(solution, 1.0 / rcond if rcond > 0 else np.inf, fallback)
 
@@ -233,7 +233,7 @@ class LSTDQCritic:
         solution = A_inv @ b
         fallback = not np.all(np.isfinite(solution))
         if fallback:
-            solution = self._least_squares(A + self.ridge * np.eye(size), b)
+            solution = self._least_squares(A + self._ridge_matrix, b)
         return self._finish(solution, float(np.abs(A_inv).sum(axis=0).max() * np.abs(A).sum(axis=0).max()), fallback)
 
     def _finish(self, solution: np.ndarray, condition_number: float, fallback: bool) -> CriticFit:

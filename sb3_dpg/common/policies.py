@@ -203,7 +203,8 @@ class LinearPolicy(BasePolicy):
         :param actions: policy actions in the normalised box ``[-1, 1]^m`` (may lie outside it)
         :return: the env's actions: clipped to ``[-1, 1]`` and mapped affinely onto the action box
         """
-        env_actions = self.action_centre + self.action_half_width * np.clip(actions, -1.0, 1.0)
+        # maximum/minimum rather than np.clip, whose argument handling costs more than both (benchmarks/README.md).
+        env_actions = self.action_centre + self.action_half_width * np.minimum(np.maximum(actions, -1.0), 1.0)
         if self._clip_env_actions:
             np.clip(env_actions, *self._action_bounds, out=env_actions)
         return env_actions
