@@ -1,4 +1,4 @@
-"""The behaviour noise's correlation set from the task's time scale (``correlation_time``)."""
+"""The behaviour noise's correlation set from the task's time scale (``correlation_time``) and annealed with σ."""
 
 from __future__ import annotations
 
@@ -8,6 +8,7 @@ import pickle
 import gymnasium as gym
 import numpy as np
 import pytest
+from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.logger import configure
 
 import sb3_dpg  # noqa: F401  (registers the MDPs)
@@ -38,32 +39,81 @@ def test_a_float_behaviour_std_stays_white_noise() -> None:
     assert isinstance(rule, ConstantExploration) and rule.correlation == 0.0
 
 
+class RecordCorrelation(BaseCallback):
+    """Records the behaviour noise's ρ of every trial as it starts."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.correlations: list[float] = []
+
+    def _on_rollout_start(self) -> None:
+        self.correlations.append(self.model.exploration.correlation)
+
+    def _on_step(self) -> bool:
+        return True
+
+
+def annealed_rho(trial: int, trials: int, horizon: int, correlation_time: float = 0.05) -> float:
+    """:return: ρ of trial ``trial`` (from 0) of ``trials`` under the default anneal"""
+    return math.exp(-1.0 / (correlation_time * (1.0 - trial / trials) * horizon))
+
+
 def test_ndpg_defaults_take_the_horizon_of_the_env() -> None:
-    toy = NDPG("ToyMDP-v0", seed=0).learn(40)  # a 20-step time limit
-    assert toy.exploration.correlation == pytest.approx(math.exp(-1.0))
-    car = DPG("MountainCarContinuous-v0", seed=0, policy_kwargs=dict(features_kwargs=dict(n_centres=3))).learn(10)
-    assert car.exploration.correlation == pytest.approx(math.exp(-20 / 999))
+    record = RecordCorrelation()
+    NDPG("ToyMDP-v0", seed=0).learn(40, callback=record)  # a 20-step time limit, 2 trials
+    assert record.correlations == pytest.approx([math.exp(-1.0), annealed_rho(1, 2, 20)], rel=1e-12)
+    record = RecordCorrelation()
+    DPG("MountainCarContinuous-v0", seed=0, policy_kwargs=dict(features_kwargs=dict(n_centres=3))).learn(10, callback=record)
+    assert record.correlations == pytest.approx([math.exp(-20 / 999)], rel=1e-12)
+
+
+def test_the_correlation_time_anneals_with_sigma_to_white_noise() -> None:
+    record = RecordCorrelation()
+    model = NDPG("ToyMDP-v0", seed=0).learn(400, callback=record)  # 20 trials
+    assert record.correlations == pytest.approx([annealed_rho(k, 20, 20) for k in range(20)], rel=1e-12)
+    assert np.all(np.diff(record.correlations) < 0)
+    assert model.exploration.progress == 1.0 and model.exploration.correlation == 0.0
+
+
+def test_without_annealing_the_correlation_time_stays() -> None:
+    record = RecordCorrelation()
+    NDPG("ToyMDP-v0", seed=0, behaviour_std_kwargs=dict(anneal_correlation=False)).learn(200, callback=record)
+    np.testing.assert_allclose(record.correlations, math.exp(-1.0), rtol=1e-12)
+    with pytest.raises(ValueError, match="anneal_correlation"):
+        AnnealedExploration(anneal_correlation="yes")  # type: ignore[arg-type]
 
 
 def test_without_a_time_limit_the_trial_length_is_the_horizon() -> None:
     env = gym.make("ToyMDP-v0").unwrapped  # no TimeLimit, no spec horizon
     env.spec = None
-    model = NDPG(env, n_steps=10, seed=0).learn(30)
-    assert model.exploration.correlation == pytest.approx(math.exp(-1 / (0.05 * 10)))
+    record = RecordCorrelation()
+    NDPG(env, n_steps=10, seed=0).learn(30, callback=record)
+    assert record.correlations == pytest.approx([annealed_rho(k, 3, 10) for k in range(3)], rel=1e-12)
 
 
 def test_the_correlation_is_logged_and_saved(tmp_path) -> None:
     model = NDPG("ToyMDP-v0", seed=0, log_interval=1)
     model.set_logger(configure(str(tmp_path), ["csv"]))
-    model.learn(100)
+    record = RecordCorrelation()
+    model.learn(100, callback=record)
     import pandas as pd
 
     logged = pd.read_csv(tmp_path / "progress.csv")["train/behaviour_correlation"].to_numpy()
-    np.testing.assert_allclose(logged, math.exp(-1.0))
+    # Each row holds the ρ that the exploration rule has set for the trial after the update.
+    np.testing.assert_allclose(logged, [*record.correlations[1:], 0.0], rtol=1e-12)
     model.save(tmp_path / "model")
     loaded = NDPG.load(tmp_path / "model")
     assert loaded.exploration.correlation == model.exploration.correlation
-    assert loaded.exploration.correlation_time == 0.05
+    assert loaded.exploration.correlation_time == 0.05 and loaded.exploration.anneal_correlation
+
+
+def test_an_annealed_rule_pickled_before_anneal_correlation_existed_keeps_its_correlation_time() -> None:
+    rule = AnnealedExploration()
+    del rule.anneal_correlation, rule.horizon  # what an older file holds
+    restored = pickle.loads(pickle.dumps(rule))
+    restored.plan(10, 20)
+    restored.end_trial()
+    assert not restored.anneal_correlation and restored.correlation == pytest.approx(math.exp(-1.0), rel=1e-12)
 
 
 def test_a_rule_pickled_before_correlation_time_existed_keeps_its_rho() -> None:

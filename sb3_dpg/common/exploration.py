@@ -23,6 +23,11 @@ Eberhard et al. (2023, "Pink noise is all you need", ICLR) that the noise's temp
 match the task's, here with the OU process's single time constant tied to the horizon. ``c = 0.05``
 gives ``ρ ≈ 0.37`` on a 20-step episode and ``ρ ≈ 0.98`` on a 1,000-step one.
 
+Correlation has a price: the gradient's estimate from a trial of ``T`` steps of noise with correlation
+``ρ`` has about ``T (1 - ρ) / (1 + ρ)`` independent samples, a hundredth of ``T`` at ``ρ = 0.98``. So the
+default rule, :class:`AnnealedExploration`, anneals the correlation time with ``σ``: correlated noise
+to find a distant reward early, white noise, with the most information per step, as the policy settles.
+
 Rules are registered by name in :data:`EXPLORATION_RULES` (``behaviour_std="anneal"``); a float is
 :class:`ConstantExploration`. Their state (trial counter, the noise ``x``) is saved with the model.
 """
@@ -87,6 +92,7 @@ class Exploration(ABC):
         self.correlation_time = None if correlation_time is None else float(correlation_time)
         self.t = 0
         self.total_trials: int | None = None
+        self.horizon: int | None = None
         self.state: np.ndarray | None = None  # x_{t-1}, one row per env
 
     @property
@@ -94,9 +100,14 @@ class Exploration(ABC):
     def std(self) -> float:
         """:return: ``σ_t``, the noise's standard deviation in the coming trial"""
 
+    @property
+    def current_correlation_time(self) -> float | None:
+        """:return: the correlation time (a fraction of the horizon) in the coming trial; ``None`` if ``ρ`` is given"""
+        return self.correlation_time
+
     def __setstate__(self, state: dict[str, Any]) -> None:
-        # Files saved before correlation_time existed had a fixed ρ.
-        self.__dict__.update({"correlation_time": None, **state})
+        # Files saved before correlation_time existed had a fixed ρ; before horizon, no annealed correlation.
+        self.__dict__.update({"correlation_time": None, "horizon": None, **state})
 
     def plan(self, total_trials: int, horizon: int | None = None) -> None:
         """
@@ -105,12 +116,20 @@ class Exploration(ABC):
             ``n_steps``), or ``None`` if there is none: sets ``ρ`` when ``correlation_time`` is given
         """
         self.total_trials = max(int(total_trials), 1)
-        if self.correlation_time is not None:
-            self.correlation = 0.0 if not horizon else math.exp(-1.0 / (self.correlation_time * horizon))
+        self.horizon = horizon
+        self._set_correlation()
 
     def end_trial(self) -> None:
         """Advance to the next trial (adaptive rules also read what the trial showed)."""
         self.t += 1
+        self._set_correlation()
+
+    def _set_correlation(self) -> None:
+        """``ρ = exp(-1 / (c H))`` for the coming trial, when the rule sets ``ρ`` from a correlation time ``c``."""
+        if self.correlation_time is None:
+            return
+        time = self.current_correlation_time
+        self.correlation = math.exp(-1.0 / (time * self.horizon)) if time and self.horizon else 0.0
 
     @property
     def conditional_std(self) -> float:
@@ -198,6 +217,11 @@ class AnnealedExploration(Exploration):
     of the action-value by the noise as it settles (the exploration schedule of DQN, Mnih et al. 2015,
     on a Gaussian's width). The planned trials come from ``learn()``.
 
+    With ``anneal_correlation`` the correlation time falls on the same schedule, from
+    ``correlation_time`` to zero (white noise): ``c_t = c (1 - p_t)`` where ``p_t`` is the schedule's
+    progress, so the noise reaches a distant reward early (MountainCar) and gives the gradient estimate
+    the most independent samples per trial late (see the module's docstring).
+
     :param initial: ``σ_1``
     :param final: ``σ`` at the end of the schedule
     :param fraction: the share of the planned trials over which ``σ`` falls, in (0, 1]
@@ -205,6 +229,8 @@ class AnnealedExploration(Exploration):
     :param correlation_time: the noise's correlation time as a fraction of the episode horizon (see
         :class:`Exploration`); by default 0.05, so that tasks with long episodes of fine control steps
         (MountainCar) get correlated noise and short ones (the thesis's MDPs) nearly white noise
+    :param anneal_correlation: anneal the correlation time to zero with ``σ`` (default); ``False`` keeps
+        it. A ``correlation`` given as ``ρ`` is never annealed
     """
 
     search_space: ClassVar[dict[str, tuple[float, float, bool]]] = {
@@ -221,9 +247,13 @@ class AnnealedExploration(Exploration):
         fraction: float = 1.0,
         correlation: float | None = None,
         correlation_time: float | None = 0.05,
+        anneal_correlation: bool = True,
     ) -> None:
         # A ρ given explicitly replaces the default correlation time.
         super().__init__(correlation, correlation_time if correlation is None else None)
+        if not isinstance(anneal_correlation, (bool, np.bool_)):
+            raise ValueError(f"anneal_correlation must be True or False, got {anneal_correlation!r}")
+        self.anneal_correlation = bool(anneal_correlation)
         _check_std("initial", initial)
         _check_std("final", final)
         if not 0.0 < fraction <= 1.0:
@@ -232,12 +262,26 @@ class AnnealedExploration(Exploration):
         self.final = float(final)
         self.fraction = float(fraction)
 
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        # Files saved before anneal_correlation existed kept their correlation time.
+        super().__setstate__({"anneal_correlation": False, **state})
+
+    @property
+    def progress(self) -> float:
+        """:return: ``p_t ∈ [0, 1]``, how far the schedule has gone (0 before ``learn()`` plans it)"""
+        if self.total_trials is None:
+            return 0.0
+        return min(self.t / (self.fraction * self.total_trials), 1.0)
+
     @property
     def std(self) -> float:
-        if self.total_trials is None:
-            return self.initial
-        progress = min(self.t / (self.fraction * self.total_trials), 1.0)
-        return self.initial + (self.final - self.initial) * progress
+        return self.initial + (self.final - self.initial) * self.progress
+
+    @property
+    def current_correlation_time(self) -> float | None:
+        if self.correlation_time is None or not self.anneal_correlation:
+            return self.correlation_time
+        return self.correlation_time * (1.0 - self.progress)
 
 
 def _check_std(name: str, value: float) -> None:
