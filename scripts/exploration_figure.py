@@ -1,6 +1,7 @@
 """
-σ_β over the trials and the greedy return, for NDPG's annealed exploration on the Toy MDP and on
-MountainCarContinuous-v0 (NDPG's defaults: on both, the noise's correlation time is 5 % of the horizon).
+σ_β and the noise's correlation ρ over the trials, and the greedy return, for NDPG's annealed exploration
+on the Toy MDP and on MountainCarContinuous-v0 (NDPG's defaults: on both, the noise's correlation time
+starts at 5 % of the horizon and is annealed with σ_β to white noise).
 
     python scripts/exploration_figure.py --seeds 3 --out docs/figures/exploration.png
 
@@ -34,18 +35,20 @@ RUNS: dict[str, tuple[int, dict[str, Any], dict[str, Any]]] = {
 }
 
 
-def run(env_id: str, seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """:return: the trials of the evaluations, σ_β before each of them, and the greedy discounted returns"""
+def run(env_id: str, seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """:return: the trials of the evaluations, σ_β and ρ before each of them, and the greedy discounted returns"""
     steps, kwargs, evaluation_kwargs = RUNS[env_id]
     model = NDPG(env_id, seed=seed, **kwargs)
     sigmas: list[float] = []
+    correlations: list[float] = []
     exploration = model.exploration
     assert exploration is not None
-    # σ_t of each trial, read as the trial starts (the rule advances when the trial ends).
+    # σ_t and ρ_t of each trial, read before the rule advances when the trial ends.
     original_end = exploration.end_trial
 
     def end_trial() -> None:
         sigmas.append(exploration.std)
+        correlations.append(exploration.correlation)
         original_end()
 
     exploration.end_trial = end_trial  # type: ignore[method-assign]
@@ -53,7 +56,7 @@ def run(env_id: str, seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     model.learn(steps, callback=evaluation)
     trials = np.array([entry["trial"] for entry in evaluation.history])
     returns = np.array([entry["discounted_return"] for entry in evaluation.history])
-    return trials, np.asarray(sigmas)[trials - 1], returns
+    return trials, np.asarray(sigmas)[trials - 1], np.asarray(correlations)[trials - 1], returns
 
 
 def main() -> None:
@@ -63,15 +66,21 @@ def main() -> None:
     args = parser.parse_args()
     figure, axes = plt.subplots(2, len(RUNS), figsize=(5 * len(RUNS), 6), sharex="col")
     for column, env_id in enumerate(RUNS):
+        correlation_axis = axes[0, column].twinx()
         for seed in range(args.seeds):
             start = time.perf_counter()
-            trials, sigmas, returns = run(env_id, seed)
+            trials, sigmas, correlations, returns = run(env_id, seed)
             print(
                 f"{env_id} seed {seed}: final greedy discounted return {returns[-1]:.2f} ({time.perf_counter() - start:.0f} s)"
             )
-            axes[0, column].plot(trials, sigmas, color="C0", alpha=0.7)
+            axes[0, column].plot(trials, sigmas, color="C0", alpha=0.7, label="σ_β" if seed == 0 else None)
+            label = "ρ" if seed == 0 else None
+            correlation_axis.plot(trials, correlations, color="C3", alpha=0.7, linestyle="--", label=label)
             axes[1, column].plot(trials, returns, alpha=0.7, label=f"seed {seed}")
         axes[0, column].set(title=f"NDPG defaults on {env_id}", ylabel="σ_β (half-widths of the box)")
+        correlation_axis.set(ylabel="ρ (step-to-step correlation)", ylim=(0.0, 1.0))
+        axes[0, column].legend(loc="upper right")
+        correlation_axis.legend(loc="center right")
         axes[1, column].set(xlabel="trial", ylabel="greedy discounted return")
         axes[1, column].legend()
     figure.tight_layout()
