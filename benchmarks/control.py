@@ -958,10 +958,13 @@ def exploration_check(summary: list[dict[str, Any]], tasks: Sequence[str]) -> li
         "NDPG's default (σ_β annealed 0.4 → 0.1, the noise's correlation time annealed from 5 % of the horizon to "
         "white noise) against the best of "
         f"{', '.join(FIXED_STD_VARIANTS)} (white noise), each task with its own best: mean ± 95% CI over seeds; "
-        "on the LQRs the gain error (lower is better), elsewhere the final return.",
+        "on the LQRs the gain error (lower is better), elsewhere the final return. The last columns test whether "
+        "the default is worse than that best (Welch's t-test, one-sided, from the means and CIs over seeds): "
+        "*worse* or *better* where p < 0.05, else *within noise*. The best of three is picked after the fact, "
+        "which favours the fixed σ.",
         "",
-        "| task | default | best fixed σ | that fixed σ | default − best |",
-        "|---|---:|---:|---|---:|",
+        "| task | default | best fixed σ | that fixed σ | default − best | p (default worse) | verdict |",
+        "|---|---:|---:|---|---:|---:|---|",
     ]
     for env_id in tasks:
         default = rows.get((env_id, "NDPG"))
@@ -971,12 +974,36 @@ def exploration_check(summary: list[dict[str, Any]], tasks: Sequence[str]) -> li
         key = "gain_error" if TASKS[env_id].group == "lqr" else "final_return"
         sign = -1.0 if key == "gain_error" else 1.0
         best = max(fixed, key=lambda row: sign * row[f"{key}_mean"])
+        p_worse = welch_p_less(default, best, key, sign)
+        verdict = "—" if math.isnan(p_worse) else "worse" if p_worse < 0.05 else "better" if p_worse > 0.95 else "within noise"
         lines.append(
             f"| {env_id} | {_format(default[f'{key}_mean'], default[f'{key}_ci95'], 3)} | "
             f"{_format(best[f'{key}_mean'], best[f'{key}_ci95'], 3)} | {best['algo']} | "
-            f"{default[f'{key}_mean'] - best[f'{key}_mean']:+.3g} |"
+            f"{default[f'{key}_mean'] - best[f'{key}_mean']:+.3g} | {p_worse:.2g} | {verdict} |"
         )
     return lines if len(lines) > 7 else []
+
+
+def welch_p_less(row: dict[str, Any], other: dict[str, Any], key: str, sign: float = 1.0) -> float:
+    """
+    :param row: a summary row (mean, 95% CI and number of seeds of ``key``)
+    :param other: another
+    :param key: ``"final_return"`` or ``"gain_error"``
+    :param sign: +1 if higher is better, -1 if lower is
+    :return: the one-sided p-value of Welch's t-test that ``row`` is worse than ``other``, from the
+        summaries (the standard error is the CI half-width over the t quantile); NaN with fewer than 2 seeds
+    """
+    n, m = row.get("seeds", 0), other.get("seeds", 0)
+    if n < 2 or m < 2:
+        return math.nan
+    se_row = row[f"{key}_ci95"] / float(scipy.stats.t.ppf(0.975, n - 1))
+    se_other = other[f"{key}_ci95"] / float(scipy.stats.t.ppf(0.975, m - 1))
+    variance = se_row**2 + se_other**2
+    if variance == 0:
+        return 0.0 if sign * (row[f"{key}_mean"] - other[f"{key}_mean"]) < 0 else 1.0
+    statistic = sign * (row[f"{key}_mean"] - other[f"{key}_mean"]) / math.sqrt(variance)
+    freedom = variance**2 / (se_row**4 / (n - 1) + se_other**4 / (m - 1))
+    return float(scipy.stats.t.cdf(statistic, freedom))
 
 
 def machine() -> dict[str, Any]:

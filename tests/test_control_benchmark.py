@@ -13,6 +13,7 @@ from types import ModuleType
 
 import numpy as np
 import pytest
+import scipy.stats
 from stable_baselines3.common.noise import NormalActionNoise
 
 # The benchmark's peers: sb3-contrib (ARS) and rl_zoo3 come with the bench extra.
@@ -172,7 +173,7 @@ def test_quick_run_on_a_mujoco_task(tmp_path: Path) -> None:
 
 def test_the_exploration_check_compares_the_default_with_the_best_fixed_std() -> None:
     def row(task: str, algo: str, value: float, key: str) -> dict:
-        return {"task": task, "algo": algo, f"{key}_mean": value, f"{key}_ci95": 0.1}
+        return {"task": task, "algo": algo, f"{key}_mean": value, f"{key}_ci95": 0.1, "seeds": 3}
 
     fixed = list(control.FIXED_STD_VARIANTS)
     summary = [
@@ -185,5 +186,23 @@ def test_the_exploration_check_compares_the_default_with_the_best_fixed_std() ->
     table = [line for line in lines if line.startswith("| ToyMDP") or line.startswith("| LQR1D")]
     # The best fixed σ: the highest return, and on an LQR the smallest gain error.
     assert f"| {fixed[1]} | -0.5 |" in table[0] and f"| {fixed[1]} | +0.01 |" in table[1]
+    # Welch's test on the summaries: 0.5 apart with CIs of ±0.1 is far beyond noise; 0.01 apart is not.
+    assert table[0].endswith("| worse |") and table[1].endswith("| within noise |")
     assert not any(line.startswith("| Pendulum") for line in lines)  # no runs, no row
     assert control.exploration_check(summary[:1], ["ToyMDP-v0"]) == []
+
+
+def test_welch_p_matches_scipy_on_the_samples_behind_the_summaries() -> None:
+    rng = np.random.default_rng(0)
+    a, b = rng.normal(1.0, 1.0, 5), rng.normal(2.0, 0.5, 4)
+
+    def summary(values: np.ndarray) -> dict:
+        mean, ci = control.mean_and_ci(values)
+        return {"final_return_mean": mean, "final_return_ci95": ci, "seeds": len(values)}
+
+    expected = scipy.stats.ttest_ind(a, b, equal_var=False, alternative="less").pvalue
+    assert control.welch_p_less(summary(a), summary(b), "final_return") == pytest.approx(expected, rel=1e-9)
+    # Lower is better: a smaller gain error is not worse.
+    low = {"gain_error_mean": 0.01, "gain_error_ci95": 0.01, "seeds": 3}
+    high = {"gain_error_mean": 0.5, "gain_error_ci95": 0.01, "seeds": 3}
+    assert control.welch_p_less(low, high, "gain_error", sign=-1.0) > 0.99
