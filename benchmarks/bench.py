@@ -298,9 +298,12 @@ def bench_micro(number: int) -> dict[str, Any]:
     empty ``ConvertCallback`` (``update_locals(locals())`` and ``on_step()``, called in a frame with
     as many locals as ``collect_trial``), ``policy.mean_actions`` against ``phi.dot(Θᵀ)``,
     ``TrialBuffer.add`` against appending to its list, ``np.count_nonzero(dones)`` against indexing one
-    env's flag. Per trial or per evaluation: ``np.linalg.norm`` against ``sqrt(v @ v)`` (four per
-    logger dump), ``np.mean``/``np.std`` against their reductions written out, and ``sum(axis=0)``
-    against ``np.add.accumulate(...)[-1]`` (two per evaluation).
+    env's flag; and the other way round, two places where a plain numpy form replaced a costlier one:
+    ``np.clip`` against ``np.minimum``/``np.maximum`` (``to_env_actions``), and the ridge added on the
+    diagonal's indices against a stored ``λI`` (the LSTD fit). Per trial or per evaluation:
+    ``np.linalg.norm`` against ``sqrt(v @ v)`` (four per logger dump), ``np.mean``/``np.std`` against
+    their reductions written out, and ``sum(axis=0)`` against ``np.add.accumulate(...)[-1]`` (two per
+    evaluation).
     """
     model = NDPG(ENV_ID, seed=0).learn(40)
     policy, buffer = model.policy, model._trial_buffer
@@ -312,6 +315,13 @@ def bench_micro(number: int) -> dict[str, Any]:
     vector = np.arange(41.0)
     returns = np.linspace(0.0, 5.0, 10)
     rewards = np.random.default_rng(0).random((21, 10))
+    action = np.full((1, 1), 0.5)
+    statistics, ridge_matrix = np.random.default_rng(1).random((41, 41)), 0.03 * np.eye(41)
+
+    def ridge_on_diagonal() -> np.ndarray:
+        ridged = statistics.copy()
+        ridged[np.diag_indices_from(ridged)] += 0.03
+        return ridged
 
     def with_callback() -> None:
         # The 25 locals of collect_trial, whose dict update_locals receives.
@@ -353,6 +363,12 @@ def bench_micro(number: int) -> dict[str, Any]:
         ),
         ("per env step", "TrialBuffer.add(...) vs buffer.steps.append(...)", buffer_add, list_append),
         (
+            "per env step (x2 with evaluation)",
+            "np.clip(a, -1, 1) vs np.minimum(np.maximum(a, -1), 1), what to_env_actions uses",
+            lambda: np.clip(action, -1.0, 1.0),
+            lambda: np.minimum(np.maximum(action, -1.0), 1.0),
+        ),
+        (
             "per env step",
             "np.count_nonzero(dones) vs int(dones[0]) (one env)",
             lambda: np.count_nonzero(dones),
@@ -363,6 +379,12 @@ def bench_micro(number: int) -> dict[str, Any]:
             "np.linalg.norm(v) vs sqrt(v @ v), 41 entries",
             lambda: np.linalg.norm(vector),
             lambda: math.sqrt(vector @ vector),
+        ),
+        (
+            "per trial",
+            "A[np.diag_indices_from(A)] += λ on a copy vs A + λI (stored), what the LSTD fit uses, 41 x 41",
+            ridge_on_diagonal,
+            lambda: statistics + ridge_matrix,
         ),
         (
             "per evaluation",
