@@ -890,7 +890,12 @@ def report(
         "- Mean over seeds ± half-width of the 95% Student-t interval (`t_{0.975, n-1} s / √n`).",
         "- Wall and CPU (`process_time`) seconds of `learn()`, minus the learning-curve evaluations inside it; one "
         "torch thread (`torch.set_num_threads(1)`) and one BLAS thread per run "
-        f"({meta['workers']} worker process(es) at a time).",
+        + (
+            f"({meta['workers']} worker process(es) at a time)."
+            if meta.get("workers")
+            else "(as many worker processes at a time as the invocations that made the runs chose; CPU time does not "
+            "depend on it, wall time does)."
+        ),
         f"- LQR: gain error `‖K − K*‖_F / ‖K*‖_F` against the Riccati gain at γ = {LQR_GAMMA}; *exact* for sb3-dpg on "
         f"bias-free linear features, *fitted* (least squares on {GAIN_FIT_STATES} start states) otherwise. The "
         "reference returns are exact expectations over the task's horizon without the action box.",
@@ -1114,7 +1119,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         "budget_scale": args.budget_scale,
         "curve_points": args.curve_points,
         "final_episodes": args.final_episodes,
-        "workers": args.workers,
+        "workers": None if args.report_only else args.workers,  # a report of stored runs does not know theirs
         "torch_threads": 1,
         "ci": "95% Student t over seeds",
         "runtime_s": runtime,

@@ -45,6 +45,7 @@ def test_sampled_hyperparams_build_a_working_model(algorithm: str) -> None:
     assert kwargs["step_rule"] == default_rule
     assert set(kwargs["step_rule_kwargs"]) == set(STEP_RULE_SEARCH_SPACES[default_rule])
     exploration = "policy_std" if "spg" in algorithm else "behaviour_std"
+    assert cls.gradient_estimator == ("stochastic" if "spg" in algorithm else "deterministic")
     assert exploration in kwargs and kwargs["n_steps"] is None
     model = zoo.load_config(algorithm, "ToyMDP-v0").make_model(seed=0, **kwargs)
     assert model.behaviour_scale > 0

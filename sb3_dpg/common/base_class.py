@@ -200,6 +200,11 @@ class LinearPolicyGradient(BaseAlgorithm):
     """
 
     policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {}
+    #: The gradient estimator: ``"deterministic"`` (DPG, a behaviour policy is needed) or
+    #: ``"stochastic"`` (SPG, whose Gaussian policy has its own ``policy_std``).
+    gradient_estimator: ClassVar[str] = ""
+    #: The step rule the constructor defaults to (and a tuning study of the class tunes).
+    default_step_rule: ClassVar[str] = "decay"
     #: ``a`` and ``b`` of the ``"decay"`` rule when not given (tuned per class on the Toy MDP).
     default_decay: ClassVar[dict[str, float]] = {"a": 1.0, "b": 10.0}
     #: Constructor arguments of the thesis's reproduction, which its figure recipes pin.
@@ -210,7 +215,7 @@ class LinearPolicyGradient(BaseAlgorithm):
         self,
         policy: Any = "LinearPolicy",
         env: GymEnv | str | None = None,
-        step_rule: str | StepRule | float = "decay",
+        step_rule: str | StepRule | float = default_step_rule,
         step_rule_kwargs: dict[str, Any] | None = None,
         direction: str = "vanilla",
         n_episodes: int | None = None,

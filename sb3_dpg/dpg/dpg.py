@@ -43,6 +43,8 @@ class DPG(LinearPolicyGradient):
     """
 
     policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {"LinearPolicy": LinearDeterministicPolicy}
+    gradient_estimator: ClassVar[str] = "deterministic"
+    default_step_rule: ClassVar[str] = SHARED_DEFAULTS["step_rule"]
     default_decay: ClassVar[dict[str, float]] = {"a": 5.0, "b": 50.0}
     thesis_settings: ClassVar[dict[str, Any]] = {"step_rule": "decay", "behaviour_std": 0.4, **THESIS_CRITIC}
 
@@ -50,7 +52,7 @@ class DPG(LinearPolicyGradient):
         self,
         policy: Any = "LinearPolicy",
         env: Any = None,
-        step_rule: Any = SHARED_DEFAULTS["step_rule"],
+        step_rule: Any = default_step_rule,
         step_rule_kwargs: dict[str, Any] | None = None,
         direction: str = "vanilla",
         behaviour_std: Any = SHARED_DEFAULTS["behaviour_std"],
@@ -95,13 +97,14 @@ class ADPG(DPG):
     See :class:`DPG` for the parameters; ``step_rule_kwargs=dict(c=...)`` sets ``c``.
     """
 
+    default_step_rule: ClassVar[str] = "adaptive"
     thesis_settings: ClassVar[dict[str, Any]] = {"step_rule": "adaptive", "behaviour_std": 0.4, **THESIS_CRITIC}
 
     def __init__(
         self,
         policy: Any = "LinearPolicy",
         env: Any = None,
-        step_rule: Any = "adaptive",
+        step_rule: Any = default_step_rule,
         behaviour_std: Any = 0.4,
         critic_window: int = 1,
         critic_forgetting: float = 0.9,
@@ -126,13 +129,14 @@ class ANDPG(DPG):
     See :class:`DPG` for the parameters.
     """
 
+    default_step_rule: ClassVar[str] = "adaptive"
     thesis_settings: ClassVar[dict[str, Any]] = {"step_rule": "adaptive", **_ADAPTIVE_DEFAULTS}
 
     def __init__(
         self,
         policy: Any = "LinearPolicy",
         env: Any = None,
-        step_rule: Any = "adaptive",
+        step_rule: Any = default_step_rule,
         direction: str = "natural",
         behaviour_std: Any = 0.4,
         critic_window: int = 1,

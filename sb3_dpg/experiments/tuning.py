@@ -22,7 +22,6 @@ own ``--seed`` (``python -m sb3_dpg.experiments.tuning`` takes the same argument
 
 from __future__ import annotations
 
-import inspect
 import math
 import os
 import socket
@@ -44,7 +43,6 @@ from sb3_dpg.common.callbacks import GreedyEvalCallback
 from sb3_dpg.common.exploration import EXPLORATION_RULES
 from sb3_dpg.common.step_rules import STEP_RULE_SEARCH_SPACES
 from sb3_dpg.experiments.zoo import algorithm_class, load_config, zoo_name
-from sb3_dpg.spg import SPG
 
 #: Trial parameters that are constructor arguments as they are.
 MODEL_PARAMS = (
@@ -107,7 +105,7 @@ def sample_params(trial: optuna.Trial, algorithm: str, step_rule: str | None = N
     if step_rule is None:
         step_rule = default_step_rule(cls)
     params = sample_step_rule_params(trial, step_rule)
-    if _is_stochastic(cls):
+    if cls.gradient_estimator == "stochastic":
         params["policy_std"] = trial.suggest_float("policy_std", 0.1, 1.0)
     else:
         # The exploration rule and its keywords, from the registry and each rule's search space (its σ
@@ -117,11 +115,10 @@ def sample_params(trial: optuna.Trial, algorithm: str, step_rule: str | None = N
         for name, (low, high, log) in EXPLORATION_RULES[rule].search_space.items():
             params[f"{rule}.{name}"] = trial.suggest_float(f"{rule}.{name}", low, high, log=log)
     params["critic_ridge"] = trial.suggest_float("critic_ridge", 1e-4, 1.0, log=True)
-    if "critic_window" in inspect.signature(LinearPolicyGradient.__init__).parameters:
-        # Refitting the last trials' data and carrying their statistics with forgetting exclude each other.
-        params["critic_window"] = trial.suggest_categorical("critic_window", [1, 10])
-        if params["critic_window"] > 1:
-            params["critic_forgetting"] = 0.0
+    # Refitting the last trials' data and carrying their statistics with forgetting exclude each other.
+    params["critic_window"] = trial.suggest_categorical("critic_window", [1, 10])
+    if params["critic_window"] > 1:
+        params["critic_forgetting"] = 0.0
     if "critic_forgetting" not in params:
         params["critic_forgetting"] = trial.suggest_float("critic_forgetting", 0.0, 0.99)
     params["n_episodes"] = trial.suggest_categorical("n_episodes", [1, 2, 4])
@@ -187,18 +184,10 @@ def make_rl_zoo3_sampler(algorithm: str) -> Callable[[optuna.Trial, int, int, di
 def default_step_rule(cls: type[LinearPolicyGradient]) -> str:
     """
     :param cls: an algorithm class
-    :return: the name of the step rule its constructor defaults to (a subclass that does not name
-        ``step_rule`` inherits its parent's default): the rule a study of the class tunes
+    :return: the name of the step rule its constructor defaults to (its ``default_step_rule``): the rule
+        a study of the class tunes
     """
-    for klass in cls.__mro__:
-        parameter = inspect.signature(klass.__init__).parameters.get("step_rule")
-        if parameter is not None and isinstance(parameter.default, str):
-            return parameter.default
-    return "decay"
-
-
-def _is_stochastic(cls: type[LinearPolicyGradient]) -> bool:
-    return issubclass(cls, SPG)
+    return cls.default_step_rule
 
 
 # --------------------------------------------------------------------------------------------

@@ -36,6 +36,8 @@ class SPG(LinearPolicyGradient):
     """
 
     policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {"LinearPolicy": LinearGaussianPolicy}
+    gradient_estimator: ClassVar[str] = "stochastic"
+    default_step_rule: ClassVar[str] = SHARED_DEFAULTS["step_rule"]
     default_decay: ClassVar[dict[str, float]] = {"a": 5.0, "b": 50.0}
     thesis_settings: ClassVar[dict[str, Any]] = {"step_rule": "decay", **THESIS_CRITIC}
 
@@ -43,7 +45,7 @@ class SPG(LinearPolicyGradient):
         self,
         policy: Any = "LinearPolicy",
         env: Any = None,
-        step_rule: Any = SHARED_DEFAULTS["step_rule"],
+        step_rule: Any = default_step_rule,
         step_rule_kwargs: dict[str, Any] | None = None,
         direction: str = "vanilla",
         policy_std: float = 0.5,
@@ -106,13 +108,14 @@ class NSPG(SPG):
 class ASPG(SPG):
     """SPG with Matsubara's adaptive step ``(c/√t) g/(gᵀg)``. See :class:`SPG` for the parameters."""
 
+    default_step_rule: ClassVar[str] = "adaptive"
     thesis_settings: ClassVar[dict[str, Any]] = {"step_rule": "adaptive", **THESIS_CRITIC}
 
     def __init__(
         self,
         policy: Any = "LinearPolicy",
         env: Any = None,
-        step_rule: Any = "adaptive",
+        step_rule: Any = default_step_rule,
         critic_window: int = 1,
         critic_forgetting: float = 0.9,
         critic_reward_centering: bool = False,
@@ -132,13 +135,14 @@ class ASPG(SPG):
 class ANSPG(SPG):
     """Adaptive natural SPG: ``(c/√t) w/(gᵀw)``. See :class:`SPG` for the parameters."""
 
+    default_step_rule: ClassVar[str] = "adaptive"
     thesis_settings: ClassVar[dict[str, Any]] = {"step_rule": "adaptive", **THESIS_CRITIC}
 
     def __init__(
         self,
         policy: Any = "LinearPolicy",
         env: Any = None,
-        step_rule: Any = "adaptive",
+        step_rule: Any = default_step_rule,
         direction: str = "natural",
         critic_window: int = 1,
         critic_forgetting: float = 0.9,
