@@ -995,20 +995,20 @@ def welch_p_less(row: dict[str, Any], other: dict[str, Any], key: str, sign: flo
     :param other: another
     :param key: ``"final_return"`` or ``"gain_error"``
     :param sign: +1 if higher is better, -1 if lower is
-    :return: the one-sided p-value of Welch's t-test that ``row`` is worse than ``other``, from the
-        summaries (the standard error is the CI half-width over the t quantile); NaN with fewer than 2 seeds
+    :return: the one-sided p-value of Welch's t-test that ``row`` is worse than ``other``
+        (``scipy.stats.ttest_ind_from_stats``, with each standard deviation recovered from the CI
+        half-width, ``t_{0.975, n-1} s / √n``); NaN with fewer than 2 seeds
     """
     n, m = row.get("seeds", 0), other.get("seeds", 0)
     if n < 2 or m < 2:
         return math.nan
-    se_row = row[f"{key}_ci95"] / float(scipy.stats.t.ppf(0.975, n - 1))
-    se_other = other[f"{key}_ci95"] / float(scipy.stats.t.ppf(0.975, m - 1))
-    variance = se_row**2 + se_other**2
-    if variance == 0:
-        return 0.0 if sign * (row[f"{key}_mean"] - other[f"{key}_mean"]) < 0 else 1.0
-    statistic = sign * (row[f"{key}_mean"] - other[f"{key}_mean"]) / math.sqrt(variance)
-    freedom = variance**2 / (se_row**4 / (n - 1) + se_other**4 / (m - 1))
-    return float(scipy.stats.t.cdf(statistic, freedom))
+    std_row = row[f"{key}_ci95"] * math.sqrt(n) / float(scipy.stats.t.ppf(0.975, n - 1))
+    std_other = other[f"{key}_ci95"] * math.sqrt(m) / float(scipy.stats.t.ppf(0.975, m - 1))
+    difference = sign * (row[f"{key}_mean"] - other[f"{key}_mean"])
+    if std_row == std_other == 0:  # no spread on either side: the sign of the difference decides
+        return 0.0 if difference < 0 else 1.0
+    test = scipy.stats.ttest_ind_from_stats(difference, std_row, n, 0.0, std_other, m, equal_var=False, alternative="less")
+    return float(test.pvalue)
 
 
 def machine() -> dict[str, Any]:
