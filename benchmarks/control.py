@@ -40,8 +40,8 @@ Protocol:
 
 Every run is written to ``control_results/runs/<task>/<algo>/seed<k>-<config>.json`` as it ends;
 ``<config>`` is a digest of the run's settings (task, budget, evaluation, hyperparameters and, for
-sb3-dpg, the library's source), so a rerun skips finished runs and a changed setting or library
-reruns only what it affects. Then ``results.json``, ``runs.csv``, ``curves.csv`` and
+sb3-dpg, the library's code without its docstrings and comments), so a rerun skips finished runs
+and a changed setting or library reruns only what it affects. Then ``results.json``, ``runs.csv``, ``curves.csv`` and
 ``summary.csv`` are written beside them, the tables to ``docs/BENCHMARKS.md`` and the plots to
 ``docs/figures/control-<task>.png`` (with ``--out DIR``: ``DIR/control_results``,
 ``DIR/BENCHMARKS.md``, ``DIR/figures``).
@@ -50,6 +50,7 @@ reruns only what it affects. Then ``results.json``, ``runs.csv``, ``curves.csv``
 from __future__ import annotations
 
 import argparse
+import ast
 import concurrent.futures
 import contextlib
 import copy
@@ -540,13 +541,28 @@ def task_groups() -> dict[str, tuple[str, ...]]:
     return groups
 
 
+def _code_without_docstrings(source: str) -> str:
+    """:return: the syntax tree of ``source`` without its docstrings (comments are not in the tree)"""
+    tree = ast.parse(source)
+    for node in ast.walk(tree):
+        if isinstance(node, (ast.Module, ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef)) and node.body:
+            first = node.body[0]
+            if isinstance(first, ast.Expr) and isinstance(first.value, ast.Constant) and isinstance(first.value.value, str):
+                node.body = node.body[1:] or [ast.Pass()]
+    return ast.dump(tree)
+
+
 @functools.cache
 def sb3_dpg_source_digest() -> str:
-    """:return: a digest of the sb3-dpg package's Python source and the env package's, so a code change reruns its runs"""
+    """
+    :return: a digest of the code of the sb3-dpg package and the env package, so a change of what a
+        run executes reruns its runs; docstrings and comments do not count
+    """
     digest = hashlib.sha256()
     for root in (Path(sb3_dpg.__file__).parent, Path(sys.modules["sb3_dpg_envs"].__file__).parent):
         for path in sorted(root.rglob("*.py")):
-            digest.update(path.read_bytes())
+            digest.update(path.relative_to(root.parent).as_posix().encode())
+            digest.update(_code_without_docstrings(path.read_text(encoding="utf-8")).encode())
     return f"sb3-dpg {sb3_dpg.__version__} {digest.hexdigest()[:12]}"
 
 

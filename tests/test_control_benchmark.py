@@ -206,3 +206,13 @@ def test_welch_p_matches_scipy_on_the_samples_behind_the_summaries() -> None:
     low = {"gain_error_mean": 0.01, "gain_error_ci95": 0.01, "seeds": 3}
     high = {"gain_error_mean": 0.5, "gain_error_ci95": 0.01, "seeds": 3}
     assert control.welch_p_less(low, high, "gain_error", sign=-1.0) > 0.99
+
+
+def test_the_code_digest_ignores_docstrings_and_comments_but_not_code() -> None:
+    code = "def f(x):\n    return x + 1\n"
+    documented = 'def f(x):\n    """Add one."""\n    # a comment\n    return x + 1\n'
+    changed = "def f(x):\n    return x + 2\n"
+    only_a_docstring = 'class A:\n    """A class with nothing else."""\n'
+    strip = control._code_without_docstrings
+    assert strip(code) == strip(documented) != strip(changed)
+    assert strip(only_a_docstring) == strip("class A:\n    pass\n")

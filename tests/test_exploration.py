@@ -53,9 +53,10 @@ class RecordCorrelation(BaseCallback):
         return True
 
 
-def annealed_rho(trial: int, trials: int, horizon: int, correlation_time: float = 0.05) -> float:
-    """:return: ρ of trial ``trial`` (from 0) of ``trials`` under the default anneal"""
-    return math.exp(-1.0 / (correlation_time * (1.0 - trial / trials) * horizon))
+def annealed_rho(trial: int, trials: int, horizon: int, correlation_time: float = 0.05, fraction: float = 0.5) -> float:
+    """:return: ρ of trial ``trial`` (from 0) of ``trials`` under the default anneal (over the first half)"""
+    progress = min(trial / (fraction * trials), 1.0)
+    return 0.0 if progress == 1.0 else math.exp(-1.0 / (correlation_time * (1.0 - progress) * horizon))
 
 
 def test_ndpg_defaults_take_the_horizon_of_the_env() -> None:
@@ -71,7 +72,8 @@ def test_the_correlation_time_anneals_with_sigma_to_white_noise() -> None:
     record = RecordCorrelation()
     model = NDPG("ToyMDP-v0", seed=0).learn(400, callback=record)  # 20 trials
     assert record.correlations == pytest.approx([annealed_rho(k, 20, 20) for k in range(20)], rel=1e-12)
-    assert np.all(np.diff(record.correlations) < 0)
+    # Falling over the first half, white noise over the second.
+    assert np.all(np.diff(record.correlations[:11]) < 0) and not any(record.correlations[10:])
     assert model.exploration.progress == 1.0 and model.exploration.correlation == 0.0
 
 

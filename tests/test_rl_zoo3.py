@@ -26,7 +26,7 @@ from rl_zoo3.utils import ALGOS
 from sb3_dpg import ALGORITHMS, NDPG
 from sb3_dpg.common.step_rules import STEP_RULE_SEARCH_SPACES
 from sb3_dpg.experiments import rl_zoo3_plugin, zoo
-from sb3_dpg.experiments.tuning import convert_params, default_step_rule
+from sb3_dpg.experiments.tuning import convert_params
 
 ZOO_ALGORITHMS = tuple(name.lower() for name in ALGORITHMS)
 PLUGIN = [sys.executable, "-m", "sb3_dpg.experiments.rl_zoo3_plugin"]
@@ -200,5 +200,5 @@ def test_rl_zoo_optimize_shares_a_journal_study(zoo_runs: dict[str, Path]) -> No
     manager = ExperimentManager(argparse.Namespace(), "ndpg", "ToyMDP-v0", str(folder), verbose=0)
     loaded = manager.load_trial(str(storage), "ndpg-toy", trial_id=1)
     assert loaded == convert_params(study.trials[1].params)
-    step_rule = default_step_rule(NDPG)  # the rule the study tunes
+    step_rule = NDPG.default_step_rule  # the rule the study tunes
     assert loaded["step_rule"] == step_rule and set(loaded["step_rule_kwargs"]) == set(STEP_RULE_SEARCH_SPACES[step_rule])

@@ -29,17 +29,15 @@ def test_reward_scale_does_not_change_what_ndpg_learns(factor: float) -> None:
     # LSTD-Q is linear in the rewards and the trust-region step is normalised: θ is the same up to rounding.
     plain = NDPG("ToyMDP-v0", seed=0).learn(1000)
     scaled = NDPG(scale_reward(gym.make("ToyMDP-v0"), factor), seed=0).learn(1000)
-    np.testing.assert_allclose(
-        scaled.policy.theta, plain.policy.theta, rtol=1e-4, atol=1e-6
-    )  # rounding differences, amplified over 50 trials
+    # Rounding differences, amplified over 50 trials (a step the Newton length or the radius sets can
+    # change sides at rounding level, and with it the averaging's count).
+    np.testing.assert_allclose(scaled.policy.theta, plain.policy.theta, rtol=2e-3, atol=1e-5)
 
 
 def test_a_wider_action_box_does_not_change_what_ndpg_learns() -> None:
     plain = NDPG("ToyMDP-v0", seed=0).learn(1000)
     wide = NDPG(widen_action_box(gym.make("ToyMDP-v0"), 10.0), seed=0).learn(1000)
-    np.testing.assert_allclose(
-        wide.policy.theta, plain.policy.theta, rtol=1e-4, atol=1e-6
-    )  # rounding differences, amplified over 50 trials
+    np.testing.assert_allclose(wide.policy.theta, plain.policy.theta, rtol=2e-3, atol=1e-5)  # as above
 
 
 def test_the_thesis_decay_rule_is_not_scale_free() -> None:
@@ -59,7 +57,7 @@ def _estimate(phi: np.ndarray, mean: np.ndarray, direction: np.ndarray, curvatur
 def test_trust_region_step_moves_the_mean_action_by_the_radius() -> None:
     rng = np.random.default_rng(0)
     phi, direction = rng.random((50, 6)), rng.standard_normal(6) * 1e3  # any scale of d
-    rule = TrustRegionStep(radius=0.1, newton=None, action_bound=None)
+    rule = TrustRegionStep(radius=0.1, newton=None, action_bound=None, warmup_trials=None)
     update = rule.step(np.zeros(6), lambda theta: _estimate(phi, np.zeros((50, 1)), direction))
     assert ActionGeometry(phi, np.zeros((50, 1))).rms_change(update.delta) == pytest.approx(0.1)
     np.testing.assert_allclose(update.delta / np.linalg.norm(update.delta), direction / np.linalg.norm(direction))
@@ -70,13 +68,81 @@ def test_newton_length_shrinks_the_step_where_the_critic_is_concave() -> None:
     phi, direction = rng.random((50, 4)), rng.standard_normal(4)
     geometry = ActionGeometry(phi, np.zeros((50, 1)))
     newton_change = geometry.rms_change(direction) / 1e3  # ‖∇_aQ‖/|h| with h = -1000: the maximiser is close
-    rule = TrustRegionStep(radius=0.1, newton=0.5, action_bound=None)
+    rule = TrustRegionStep(radius=0.1, newton=0.5, action_bound=None, warmup_trials=None)
     update = rule.step(np.zeros(4), lambda theta: _estimate(phi, np.zeros((50, 1)), direction, curvature=-1e3))
     assert geometry.rms_change(update.delta) == pytest.approx(0.5 * newton_change)
     # A convex or missing curvature estimate leaves the radius.
-    convex = TrustRegionStep(radius=0.1, newton=0.5, action_bound=None)
+    convex = TrustRegionStep(radius=0.1, newton=0.5, action_bound=None, warmup_trials=None)
     update = convex.step(np.zeros(4), lambda theta: _estimate(phi, np.zeros((50, 1)), direction, curvature=5.0))
     assert geometry.rms_change(update.delta) == pytest.approx(0.1)
+
+
+def test_the_radius_warms_up_over_the_first_trials() -> None:
+    rng = np.random.default_rng(0)
+    phi, direction = rng.random((50, 6)), rng.standard_normal(6)
+    geometry = ActionGeometry(phi, np.zeros((50, 1)))
+    rule = TrustRegionStep(radius=0.1, newton=None, action_bound=None, warmup_trials=4, decay_trials=None)
+    changes = [
+        geometry.rms_change(rule.step(np.zeros(6), lambda theta: _estimate(phi, np.zeros((50, 1)), direction)).delta)
+        for _ in range(6)
+    ]
+    np.testing.assert_allclose(changes, [0.025, 0.05, 0.075, 0.1, 0.1, 0.1])
+
+
+def test_the_default_radius_warms_up_then_decays() -> None:
+    rule = TrustRegionStep()
+    radii = []
+    for t in (1, 5, 10, 60):
+        rule.t = t
+        radii.append(rule.current_radius())
+    expected = [0.01, 0.05 / np.sqrt(1 + 4 / 50), 0.1 / np.sqrt(1 + 9 / 50), 0.1 / np.sqrt(1 + 59 / 50)]
+    np.testing.assert_allclose(radii, expected)
+
+
+def test_averaging_makes_the_newton_steps_a_running_mean_of_the_maximisers() -> None:
+    # A critic whose maximiser is θ̂_t = 1 + noise: with the averaging, θ is the mean of the θ̂ since p₀T.
+    rng = np.random.default_rng(4)
+    phi = np.ones((20, 1))
+    maximisers = 1.0 + rng.standard_normal(200)
+    rule = TrustRegionStep(radius=10.0, newton=0.5, action_bound=None, warmup_trials=None, averaging_start=0.5)
+    rule.plan(200)
+    theta = np.zeros(1)
+
+    def estimate(theta: np.ndarray, target: float) -> DirectionEstimate:
+        # Q = -½(a - target)²: ∇_aQ = target - μ, curvature -1, so the Newton step is η (target - θ).
+        direction = np.array([target - theta[0]])
+        return _estimate(phi, np.full((20, 1), theta[0]), direction, curvature=-1.0)
+
+    for target in maximisers:
+        theta = theta + rule.step(theta, lambda theta, target=target: estimate(theta, target)).delta
+    assert rule.averaged_trials == 100 and rule.current_newton() == pytest.approx(0.5 / 51)
+    # Within 1e-2 of the mean of the last 100 θ̂ (the first averaged steps still weigh the earlier iterate).
+    assert abs(theta[0] - maximisers[100:].mean()) < 0.02
+    # Without the averaging θ is an exponential average of the last few θ̂ (weights η(1-η)^k).
+    plain = TrustRegionStep(radius=10.0, newton=0.5, action_bound=None, warmup_trials=None)
+    plain_theta = np.zeros(1)
+    for target in maximisers:
+        plain_theta = plain_theta + plain.step(plain_theta, lambda theta, target=target: estimate(theta, target)).delta
+    recent = maximisers[::-1][:40]
+    assert plain_theta[0] == pytest.approx(np.sum(0.5 * 0.5 ** np.arange(40) * recent), abs=1e-9)
+
+
+def test_trials_the_radius_limits_do_not_count_toward_the_averaging() -> None:
+    phi = np.ones((20, 1))
+    rule = TrustRegionStep(radius=0.1, newton=0.5, action_bound=None, warmup_trials=None, averaging_start=0.0)
+    rule.plan(10)
+    for _ in range(10):  # the maximiser is 100 away: every step is the radius
+        rule.step(np.zeros(1), lambda theta: _estimate(phi, np.zeros((20, 1)), np.array([100.0]), curvature=-1.0))
+    assert rule.averaged_trials == 0 and rule.current_newton() == 0.5
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [(dict(warmup_trials=0), "warmup_trials"), (dict(averaging_start=1.0), "averaging_start")],
+)
+def test_bad_trust_region_schedules_are_rejected(kwargs: dict, message: str) -> None:
+    with pytest.raises(ValueError, match=message):
+        TrustRegionStep(**kwargs)
 
 
 def test_a_mean_outside_the_box_is_pulled_back_instead_of_freezing() -> None:
@@ -135,6 +201,50 @@ def test_the_critic_window_refits_the_kept_trials_and_is_saved(tmp_path) -> None
     assert not np.array_equal(continued(True), continued(False))  # the saved window is what the critic refits
 
 
+def test_the_critic_horizon_grows_from_its_start_to_gamma_and_is_logged(tmp_path) -> None:
+    model = NDPG("ToyMDP-v0", seed=0, gamma=0.99, critic_gamma_start=0.95, critic_gamma_fraction=0.5)
+    model.set_logger(configure(str(tmp_path), ["csv"]))
+    discounts = []
+    train = model.train
+
+    def recording_train() -> None:
+        discounts.append(model.critic_gamma)
+        train()
+        assert model.policy.critic.gamma == discounts[-1]  # the critic fitted with it
+
+    model.train = recording_train  # type: ignore[method-assign]
+    model.learn(40 * 20, log_interval=1)  # 40 trials: the horizon grows over the first 20
+    horizons = 1.0 / (1.0 - np.array(discounts))
+    np.testing.assert_allclose(horizons[:21], np.linspace(20.0, 100.0, 21))
+    np.testing.assert_allclose(discounts[20:], 0.99)
+    logged = np.genfromtxt(tmp_path / "progress.csv", delimiter=",", names=True)["traincritic_gamma"]
+    np.testing.assert_allclose(logged, discounts)
+
+
+def test_without_a_start_the_critic_discounts_with_gamma() -> None:
+    model = NDPG("ToyMDP-v0", seed=0, critic_gamma_start=None).learn(100)
+    assert model.critic_gamma == model.policy.critic.gamma == model.gamma
+    # A start at or above gamma has nothing to anneal.
+    assert NDPG("ToyMDP-v0", gamma=0.9, critic_gamma_start=0.95).learn(40).policy.critic.gamma == 0.9
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [(dict(critic_gamma_start=1.0), "critic_gamma_start"), (dict(critic_gamma_fraction=0.0), "critic_gamma_fraction")],
+)
+def test_bad_critic_discount_schedules_are_rejected(kwargs: dict, match: str) -> None:
+    with pytest.raises(ValueError, match=match):
+        NDPG("ToyMDP-v0", **kwargs)
+
+
+def test_the_critic_discount_schedule_continues_after_loading(tmp_path) -> None:
+    model = NDPG("ToyMDP-v0", seed=0).learn(200)
+    model.save(tmp_path / "model")
+    loaded = NDPG.load(tmp_path / "model", env=gym.make("ToyMDP-v0"))
+    assert (loaded.critic_gamma_start, loaded.planned_trials, loaded.critic_gamma) == (0.95, 10, model.critic_gamma)
+    assert loaded.step_rule.warmup_trials == 10 and loaded.step_rule.total_trials == 10
+
+
 def test_a_window_with_forgetting_is_refused_with_the_way_out() -> None:
     with pytest.raises(ValueError, match=r"critic_window=1.*critic_forgetting=0"):
         NDPG("ToyMDP-v0", critic_window=5, critic_forgetting=0.9)
@@ -155,7 +265,7 @@ def test_a_float_is_constant_exploration() -> None:
     np.testing.assert_array_equal(by_float.learn(400).policy.theta, by_name.learn(400).policy.theta)
 
 
-def test_annealed_exploration_falls_linearly_over_the_planned_trials_and_is_logged(tmp_path) -> None:
+def test_annealed_exploration_falls_linearly_over_the_first_half_and_is_logged(tmp_path) -> None:
     model = NDPG("ToyMDP-v0", seed=0, log_interval=1)
     model.set_logger(configure(str(tmp_path), ["csv"]))
     model.learn(20 * 20)
@@ -164,7 +274,8 @@ def test_annealed_exploration_falls_linearly_over_the_planned_trials_and_is_logg
     import pandas as pd
 
     logged = pd.read_csv(tmp_path / "progress.csv")["train/behaviour_std"].to_numpy()
-    np.testing.assert_allclose(logged, 0.4 + (0.1 - 0.4) * np.arange(1, 21) / 20)
+    # Over the first half of the planned trials (the default fraction), then constant.
+    np.testing.assert_allclose(logged, 0.4 + (0.1 - 0.4) * np.minimum(np.arange(1, 21) / 10, 1.0))
 
 
 def test_correlated_noise_has_the_stationary_std_and_the_lag_one_correlation() -> None:

@@ -40,7 +40,7 @@ def test_sampled_hyperparams_build_a_working_model(algorithm: str) -> None:
     kwargs = tuning.sample_hyperparams(trial, algorithm)
     assert kwargs == tuning.convert_params(trial.params)
     cls = ALGORITHMS[algorithm.upper()]
-    default_rule = tuning.default_step_rule(cls)
+    default_rule = cls.default_step_rule
     assert type(cls("ToyMDP-v0").step_rule) is type(make_step_rule(default_rule))
     assert kwargs["step_rule"] == default_rule
     assert set(kwargs["step_rule_kwargs"]) == set(STEP_RULE_SEARCH_SPACES[default_rule])

@@ -22,6 +22,8 @@ ToyMDP-v0:
   critic_forgetting: 0.9
   critic_window: 1
   critic_reward_centering: false
+  critic_gamma_start: null
+  critic_gamma_fraction: 0.3
   critic_recursive: false
   on_nonfinite: raise
   log_interval: 10
@@ -49,6 +51,8 @@ ToyMDPNoBlobs-v0:
   critic_forgetting: 0.9
   critic_window: 1
   critic_reward_centering: false
+  critic_gamma_start: null
+  critic_gamma_fraction: 0.3
   critic_recursive: false
   on_nonfinite: raise
   log_interval: 10
@@ -76,6 +80,8 @@ GridWorldMDP-v0:
   critic_forgetting: 0.9
   critic_window: 1
   critic_reward_centering: false
+  critic_gamma_start: null
+  critic_gamma_fraction: 0.3
   critic_recursive: false
   on_nonfinite: raise
   log_interval: 10
@@ -105,6 +111,8 @@ CartPoleMDP-v0:
   critic_forgetting: 0.9
   critic_window: 1
   critic_reward_centering: false
+  critic_gamma_start: null
+  critic_gamma_fraction: 0.3
   critic_recursive: false
   on_nonfinite: raise
   log_interval: 10
@@ -136,6 +144,8 @@ Pendulum-v1:
   critic_forgetting: 0.9
   critic_window: 1
   critic_reward_centering: false
+  critic_gamma_start: null
+  critic_gamma_fraction: 0.3
   critic_recursive: false
   on_nonfinite: raise
   log_interval: 10
@@ -166,6 +176,8 @@ MountainCarContinuous-v0:
   critic_forgetting: 0.9
   critic_window: 1
   critic_reward_centering: false
+  critic_gamma_start: null
+  critic_gamma_fraction: 0.3
   critic_recursive: false
   on_nonfinite: raise
   log_interval: 10

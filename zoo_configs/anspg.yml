@@ -24,6 +24,8 @@ ToyMDP-v0:
   critic_forgetting: 0.9
   critic_window: 1
   critic_reward_centering: false
+  critic_gamma_start: null
+  critic_gamma_fraction: 0.3
   critic_recursive: false
   on_nonfinite: raise
   log_interval: 10
@@ -53,6 +55,8 @@ ToyMDPNoBlobs-v0:
   critic_forgetting: 0.9
   critic_window: 1
   critic_reward_centering: false
+  critic_gamma_start: null
+  critic_gamma_fraction: 0.3
   critic_recursive: false
   on_nonfinite: raise
   log_interval: 10
@@ -82,6 +86,8 @@ GridWorldMDP-v0:
   critic_forgetting: 0.9
   critic_window: 1
   critic_reward_centering: false
+  critic_gamma_start: null
+  critic_gamma_fraction: 0.3
   critic_recursive: false
   on_nonfinite: raise
   log_interval: 10
@@ -112,6 +118,8 @@ CartPoleMDP-v0:
   critic_forgetting: 0.9
   critic_window: 1
   critic_reward_centering: false
+  critic_gamma_start: null
+  critic_gamma_fraction: 0.3
   critic_recursive: false
   on_nonfinite: raise
   log_interval: 10
@@ -145,6 +153,8 @@ Pendulum-v1:
   critic_forgetting: 0.9
   critic_window: 1
   critic_reward_centering: false
+  critic_gamma_start: null
+  critic_gamma_fraction: 0.3
   critic_recursive: false
   on_nonfinite: raise
   log_interval: 10
@@ -177,6 +187,8 @@ MountainCarContinuous-v0:
   critic_forgetting: 0.9
   critic_window: 1
   critic_reward_centering: false
+  critic_gamma_start: null
+  critic_gamma_fraction: 0.3
   critic_recursive: false
   on_nonfinite: raise
   log_interval: 10

@@ -1,7 +1,8 @@
 # RL Baselines3 Zoo hyperparameters of sb3-dpg's DPG (sb3_dpg.DPG), one entry per env id.
 # Every constructor argument is spelled out. The learning rule is the same for every env -- the class's
 # defaults: the trust-region step in action space, a critic refitted on the last 10 trials with centred
-# rewards, exploration annealed from σ = 0.4 to 0.1; only the features and the budgets differ.
+# rewards whose discount grows from 0.95 to gamma over the first 30 % of the run, exploration annealed
+# from σ = 0.4 to 0.1 over the first half; only the features and the budgets differ.
 # The learning curve (the greedy discounted return) is the callback entry, as rl-zoo attaches callbacks.
 # Train with:  sb3-dpg zoo train --algo dpg --env <env id> -f logs
 
@@ -25,6 +26,8 @@ ToyMDP-v0:
   policy_kwargs: dict(features='rbf', features_kwargs=dict(n_centres=20), init_scale=0.0)
   critic_window: 10
   critic_reward_centering: true
+  critic_gamma_start: 0.95
+  critic_gamma_fraction: 0.3
   behaviour_std_kwargs: null
   callback:
     - sb3_dpg.common.callbacks.GreedyEvalCallback:
@@ -51,6 +54,8 @@ ToyMDPNoBlobs-v0:
   policy_kwargs: dict(features='rbf', features_kwargs=dict(n_centres=20), init_scale=0.0)
   critic_window: 10
   critic_reward_centering: true
+  critic_gamma_start: 0.95
+  critic_gamma_fraction: 0.3
   behaviour_std_kwargs: null
   callback:
     - sb3_dpg.common.callbacks.GreedyEvalCallback:
@@ -77,6 +82,8 @@ GridWorldMDP-v0:
   policy_kwargs: dict(features='rbf', features_kwargs=dict(n_centres=5), init_scale=0.0)
   critic_window: 10
   critic_reward_centering: true
+  critic_gamma_start: 0.95
+  critic_gamma_fraction: 0.3
   behaviour_std_kwargs: null
   callback:
     - sb3_dpg.common.callbacks.GreedyEvalCallback:
@@ -103,6 +110,8 @@ CartPoleMDP-v0:
   policy_kwargs: dict(features='rbf', features_kwargs=dict(n_centres=10), init_scale=0.0)
   critic_window: 10
   critic_reward_centering: true
+  critic_gamma_start: 0.95
+  critic_gamma_fraction: 0.3
   behaviour_std_kwargs: null
   callback:
     - sb3_dpg.common.callbacks.GreedyEvalCallback:
@@ -131,6 +140,8 @@ Pendulum-v1:
     11]), init_scale=0.0)
   critic_window: 10
   critic_reward_centering: true
+  critic_gamma_start: 0.95
+  critic_gamma_fraction: 0.3
   behaviour_std_kwargs: null
   callback:
     - sb3_dpg.common.callbacks.GreedyEvalCallback:
@@ -157,6 +168,8 @@ MountainCarContinuous-v0:
   policy_kwargs: dict(features='rbf', features_kwargs=dict(n_centres=5), init_scale=0.0)
   critic_window: 10
   critic_reward_centering: true
+  critic_gamma_start: 0.95
+  critic_gamma_fraction: 0.3
   behaviour_std_kwargs: null
   callback:
     - sb3_dpg.common.callbacks.GreedyEvalCallback:

@@ -28,6 +28,8 @@ ToyMDP-v0:
   policy_kwargs: dict(features='rbf', features_kwargs=dict(n_centres=20), init_scale=0.0)
   critic_window: 10
   critic_reward_centering: true
+  critic_gamma_start: 0.95
+  critic_gamma_fraction: 0.3
   callback:
     - sb3_dpg.common.callbacks.GreedyEvalCallback:
         eval_freq: 1
@@ -56,6 +58,8 @@ ToyMDPNoBlobs-v0:
   policy_kwargs: dict(features='rbf', features_kwargs=dict(n_centres=20), init_scale=0.0)
   critic_window: 10
   critic_reward_centering: true
+  critic_gamma_start: 0.95
+  critic_gamma_fraction: 0.3
   callback:
     - sb3_dpg.common.callbacks.GreedyEvalCallback:
         eval_freq: 1
@@ -84,6 +88,8 @@ GridWorldMDP-v0:
   policy_kwargs: dict(features='rbf', features_kwargs=dict(n_centres=5), init_scale=0.0)
   critic_window: 10
   critic_reward_centering: true
+  critic_gamma_start: 0.95
+  critic_gamma_fraction: 0.3
   callback:
     - sb3_dpg.common.callbacks.GreedyEvalCallback:
         eval_freq: 1
@@ -112,6 +118,8 @@ CartPoleMDP-v0:
   policy_kwargs: dict(features='rbf', features_kwargs=dict(n_centres=10), init_scale=0.0)
   critic_window: 10
   critic_reward_centering: true
+  critic_gamma_start: 0.95
+  critic_gamma_fraction: 0.3
   callback:
     - sb3_dpg.common.callbacks.GreedyEvalCallback:
         eval_freq: 1
@@ -142,6 +150,8 @@ Pendulum-v1:
     11]), init_scale=0.0)
   critic_window: 10
   critic_reward_centering: true
+  critic_gamma_start: 0.95
+  critic_gamma_fraction: 0.3
   callback:
     - sb3_dpg.common.callbacks.GreedyEvalCallback:
         eval_freq: 10
@@ -170,6 +180,8 @@ MountainCarContinuous-v0:
   policy_kwargs: dict(features='rbf', features_kwargs=dict(n_centres=5), init_scale=0.0)
   critic_window: 10
   critic_reward_centering: true
+  critic_gamma_start: 0.95
+  critic_gamma_fraction: 0.3
   callback:
     - sb3_dpg.common.callbacks.GreedyEvalCallback:
         eval_freq: 10

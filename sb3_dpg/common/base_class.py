@@ -45,18 +45,27 @@ DIRECTIONS = ("vanilla", "natural")
 
 #: The learning-rule defaults of DPG, NDPG (and, for the step and the critic, SPG, NSPG), the same for
 #: every task: a step measured in action space, exploration annealed over the run, and a critic refitted
-#: for the current θ on the last 10 trials with centred rewards. Only the feature maps differ per task.
+#: for the current θ on the last 10 trials with centred rewards, whose horizon grows from 20 steps
+#: (γ = 0.95) to the task's over the first 30 % of the run. The run has two phases: over its first half
+#: σ anneals, and over its second the trust region averages its Newton steps (:class:`TrustRegionStep`).
+#: Only the feature maps differ per task.
 SHARED_DEFAULTS: dict[str, Any] = {
     "step_rule": "trust_region",
     "behaviour_std": "anneal",
     "critic_window": 10,
     "critic_forgetting": 0.0,
     "critic_reward_centering": True,
+    "critic_gamma_start": 0.95,
 }
 
 #: The critic of the thesis's reproduction (Islam 2015, ch. 4): this trial's batch, earlier trials'
 #: statistics carried with forgetting 0.9, raw rewards.
-THESIS_CRITIC: dict[str, Any] = {"critic_window": 1, "critic_forgetting": 0.9, "critic_reward_centering": False}
+THESIS_CRITIC: dict[str, Any] = {
+    "critic_window": 1,
+    "critic_forgetting": 0.9,
+    "critic_reward_centering": False,
+    "critic_gamma_start": None,
+}
 
 
 #: Constructor arguments removed in favour of :class:`~sb3_dpg.common.callbacks.GreedyEvalCallback`
@@ -135,6 +144,8 @@ def _legacy_attributes(path: str | pathlib.Path | io.BufferedIOBase) -> dict[str
     legacy: dict[str, Any] = {}
     if "critic_window" not in data:
         legacy.update(critic_window=1, critic_reward_centering=False)
+    if "critic_gamma_start" not in data:
+        legacy.update(critic_gamma_start=None, critic_gamma_fraction=0.5, planned_trials=None)
     if "exploration" not in data:
         behaviour_std = data.get("behaviour_std")
         exploration = None if behaviour_std is None else make_exploration(behaviour_std)
@@ -185,6 +196,16 @@ class LinearPolicyGradient(BaseAlgorithm):
         earlier trials as they were; a window > 1 needs ``critic_forgetting=0``
     :param critic_reward_centering: fit the critic to rewards minus their running mean
         (:class:`~sb3_dpg.common.lstd.LSTDQCritic`)
+    :param critic_gamma_start: the discount ``γ₀`` of the critic's first fit; its horizon ``1/(1 - γ_t)``
+        then grows linearly to ``1/(1 - gamma)`` over the first ``critic_gamma_fraction`` of the trials
+        ``learn()`` plans, and stays there. A short horizon is what a few trials of data can estimate:
+        with ``gamma`` near 1 and little data the compatible weights can point the wrong way (on a
+        marginally stable LQR, with one 50-step episode, about as often as the right way), so the first
+        steps follow the gradient of a nearer-sighted objective, which points the same way wherever
+        the policy is still poor (an increasing discount; François-Lavet, Fonteneau & Ernst 2015).
+        ``None`` (default) fits with ``gamma`` throughout; a ``γ₀ >= gamma`` has no effect
+    :param critic_gamma_fraction: the share of the planned trials, in (0, 1], over which the critic's
+        horizon grows
     :param on_nonfinite: ``"raise"`` (default) or ``"skip"`` a trial whose data is not finite
     :param log_interval: default number of trials between logger dumps in ``learn``
     :param stats_window_size: window of the ``rollout/`` episode statistics
@@ -228,6 +249,8 @@ class LinearPolicyGradient(BaseAlgorithm):
         critic_recursive: bool = False,
         critic_window: int = 1,
         critic_reward_centering: bool = False,
+        critic_gamma_start: float | None = None,
+        critic_gamma_fraction: float = 0.3,
         on_nonfinite: str = "raise",
         log_interval: int = 10,
         stats_window_size: int = 100,
@@ -296,6 +319,19 @@ class LinearPolicyGradient(BaseAlgorithm):
             )
         self.critic_window = int(critic_window)
         self.critic_reward_centering = bool(critic_reward_centering)
+        if critic_gamma_start is not None and not (
+            isinstance(critic_gamma_start, (int, float, np.floating)) and 0.0 <= critic_gamma_start < 1.0
+        ):
+            raise ValueError(
+                f"critic_gamma_start (the critic's first discount γ₀) must be in [0, 1) or None, got {critic_gamma_start!r}"
+            )
+        if not (isinstance(critic_gamma_fraction, (int, float, np.floating)) and 0.0 < critic_gamma_fraction <= 1.0):
+            raise ValueError(
+                f"critic_gamma_fraction must be a share of the planned trials in (0, 1], got {critic_gamma_fraction!r}"
+            )
+        self.critic_gamma_start = None if critic_gamma_start is None else float(critic_gamma_start)
+        self.critic_gamma_fraction = float(critic_gamma_fraction)
+        self.planned_trials: int | None = None
         self.on_nonfinite = on_nonfinite
         self.log_interval = log_interval
         self.n_trials = 0
@@ -459,7 +495,7 @@ class LinearPolicyGradient(BaseAlgorithm):
         total_timesteps, callback = self._setup_learn(
             total_timesteps, callback, reset_num_timesteps, tb_log_name, progress_bar
         )
-        planned_trials = self.n_trials + self._planned_trials(total_timesteps - self.num_timesteps)
+        self.planned_trials = planned_trials = self.n_trials + self._planned_trials(total_timesteps - self.num_timesteps)
         self.step_rule.plan(planned_trials)
         if self.exploration is not None:
             self.exploration.plan(planned_trials, self._episode_horizon() or self.n_steps)
@@ -587,6 +623,7 @@ class LinearPolicyGradient(BaseAlgorithm):
         if not self._check_finite(batch):
             return
         policy = self.policy
+        policy.critic.gamma = self.critic_gamma
         policy.critic.start_batch()
         fits = []
         natural = self.direction == "natural"
@@ -619,6 +656,20 @@ class LinearPolicyGradient(BaseAlgorithm):
         self.n_trials += 1
         self._n_updates += 1
         self._pending_diagnostics = (update, fits[-1], len(batch))
+
+    @property
+    def critic_gamma(self) -> float:
+        """:return: ``γ_t``, the discount of the critic's next fit (see ``critic_gamma_start``)"""
+        start = self.critic_gamma_start
+        if start is None or start >= self.gamma or self.planned_trials is None:
+            return self.gamma
+        progress = min(self.n_trials / (self.critic_gamma_fraction * self.planned_trials), 1.0)
+        if progress >= 1.0:
+            return self.gamma
+        # The horizon 1/(1 - γ) grows linearly, from 1/(1 - γ₀) (γ = 1: an infinite horizon at the end).
+        start_horizon = 1.0 / (1.0 - start)
+        end_horizon = math.inf if self.gamma >= 1.0 else 1.0 / (1.0 - self.gamma)
+        return 1.0 - 1.0 / (start_horizon + (end_horizon - start_horizon) * progress) if progress > 0 else start
 
     def _critic_data(self, batch: TrialBatch, behaviour_std: float) -> tuple[TrialBatch, float | np.ndarray]:
         """
@@ -655,6 +706,7 @@ class LinearPolicyGradient(BaseAlgorithm):
         record("train/critic_fallbacks", self.policy.critic.n_fallbacks)
         record("train/guard_events", self.step_rule.guard_events)
         record("train/batch_size", batch_size)
+        record("train/critic_gamma", self.policy.critic.gamma)
         for key, value in self.step_rule.diagnostics().items():
             record(f"train/{key}", value)
         if self.exploration is not None:

@@ -224,7 +224,10 @@ class AnnealedExploration(Exploration):
 
     :param initial: ``σ_1``
     :param final: ``σ`` at the end of the schedule
-    :param fraction: the share of the planned trials over which ``σ`` falls, in (0, 1]
+    :param fraction: the share of the planned trials over which ``σ`` falls, in (0, 1]; by default the
+        first half, so that over the second the objective the critic estimates stops moving and the
+        trust region can average its steps (:class:`~sb3_dpg.common.step_rules.TrustRegionStep`'s
+        ``averaging_start``)
     :param correlation: ``ρ`` (if given, instead of ``correlation_time``)
     :param correlation_time: the noise's correlation time as a fraction of the episode horizon (see
         :class:`Exploration`); by default 0.05, so that tasks with long episodes of fine control steps
@@ -244,7 +247,7 @@ class AnnealedExploration(Exploration):
         self,
         initial: float = 0.4,
         final: float = 0.1,
-        fraction: float = 1.0,
+        fraction: float = 0.5,
         correlation: float | None = None,
         correlation_time: float | None = 0.05,
         anneal_correlation: bool = True,

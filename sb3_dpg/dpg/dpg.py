@@ -24,8 +24,10 @@ class DPG(LinearPolicyGradient):
     vanish, so the critic sees no action-dependence and θ does not move (the thesis's σ = 0 case).
 
     The defaults are the ones shared by every task (:data:`~sb3_dpg.common.base_class.SHARED_DEFAULTS`):
-    the trust-region step in action space, exploration annealed from σ = 0.4 to 0.1 and a critic
-    refitted on the last 10 trials with centred rewards. ``thesis_settings`` holds the settings of the
+    the trust-region step in action space (warmed up over 10 trials, its radius decaying, its Newton
+    steps averaged over the second half of the run), exploration annealed from σ = 0.4 to 0.1 over the
+    first half and a critic refitted on the last 10 trials with centred rewards, whose discount grows
+    from 0.95 to ``gamma`` over the first 30 %. ``thesis_settings`` holds the settings of the
     thesis's reproduction (decay ``a/(t+b)``, σ = 0.4, forgetting 0.9), which its figure recipes pin.
 
     :param policy: ``"LinearPolicy"`` (:class:`LinearDeterministicPolicy`), or the env
@@ -39,6 +41,8 @@ class DPG(LinearPolicyGradient):
     :param critic_window: trials of data the critic refits for the current θ
     :param critic_forgetting: forgetting factor of the carried critic statistics (with a window of 1)
     :param critic_reward_centering: fit the critic to centred rewards
+    :param critic_gamma_start: the critic's first discount, from which its horizon grows to ``gamma``'s
+        over the first 30 % of the run (``None``: ``gamma`` throughout)
     :param kwargs: see :class:`~sb3_dpg.common.base_class.LinearPolicyGradient`
     """
 
@@ -60,6 +64,7 @@ class DPG(LinearPolicyGradient):
         critic_window: int = SHARED_DEFAULTS["critic_window"],
         critic_forgetting: float = SHARED_DEFAULTS["critic_forgetting"],
         critic_reward_centering: bool = SHARED_DEFAULTS["critic_reward_centering"],
+        critic_gamma_start: float | None = SHARED_DEFAULTS["critic_gamma_start"],
         **kwargs: Any,
     ) -> None:
         if behaviour_std is None:
@@ -75,6 +80,7 @@ class DPG(LinearPolicyGradient):
             critic_window=critic_window,
             critic_forgetting=critic_forgetting,
             critic_reward_centering=critic_reward_centering,
+            critic_gamma_start=critic_gamma_start,
             **kwargs,
         )
 
@@ -109,6 +115,7 @@ class ADPG(DPG):
         critic_window: int = 1,
         critic_forgetting: float = 0.9,
         critic_reward_centering: bool = False,
+        critic_gamma_start: float | None = None,
         **kwargs: Any,
     ) -> None:
         super().__init__(
@@ -119,6 +126,7 @@ class ADPG(DPG):
             critic_window=critic_window,
             critic_forgetting=critic_forgetting,
             critic_reward_centering=critic_reward_centering,
+            critic_gamma_start=critic_gamma_start,
             **kwargs,
         )
 
@@ -142,6 +150,7 @@ class ANDPG(DPG):
         critic_window: int = 1,
         critic_forgetting: float = 0.9,
         critic_reward_centering: bool = False,
+        critic_gamma_start: float | None = None,
         **kwargs: Any,
     ) -> None:
         super().__init__(
@@ -153,5 +162,6 @@ class ANDPG(DPG):
             critic_window=critic_window,
             critic_forgetting=critic_forgetting,
             critic_reward_centering=critic_reward_centering,
+            critic_gamma_start=critic_gamma_start,
             **kwargs,
         )

@@ -103,7 +103,7 @@ def sample_params(trial: optuna.Trial, algorithm: str, step_rule: str | None = N
     """
     cls = algorithm_class(algorithm)
     if step_rule is None:
-        step_rule = default_step_rule(cls)
+        step_rule = cls.default_step_rule
     params = sample_step_rule_params(trial, step_rule)
     if cls.gradient_estimator == "stochastic":
         params["policy_std"] = trial.suggest_float("policy_std", 0.1, 1.0)
@@ -179,15 +179,6 @@ def make_rl_zoo3_sampler(algorithm: str) -> Callable[[optuna.Trial, int, int, di
     sample.__name__ = f"sample_{name}_params"
     sample.__doc__ = f"Sampler of {name.upper()}'s hyperparameters for rl_zoo3 (see sb3_dpg.experiments.tuning)."
     return sample
-
-
-def default_step_rule(cls: type[LinearPolicyGradient]) -> str:
-    """
-    :param cls: an algorithm class
-    :return: the name of the step rule its constructor defaults to (its ``default_step_rule``): the rule
-        a study of the class tunes
-    """
-    return cls.default_step_rule
 
 
 # --------------------------------------------------------------------------------------------
@@ -388,7 +379,7 @@ def run_study(
     if n_trials is None and max_total_trials is None:
         raise ValueError("Give n_trials (for this worker) or max_total_trials (for the whole study), or both")
     algorithm = zoo_name(algorithm)
-    step_rule = default_step_rule(algorithm_class(algorithm)) if step_rule is None else step_rule
+    step_rule = algorithm_class(algorithm).default_step_rule if step_rule is None else step_rule
     worker_id = default_worker_id() if worker_id is None else worker_id
     study = optuna.create_study(
         study_name=study_name,

@@ -29,6 +29,8 @@ class SPG(LinearPolicyGradient):
         against the behaviour policy each was collected with)
     :param critic_forgetting: forgetting factor of the carried critic statistics (with a window of 1)
     :param critic_reward_centering: fit the critic to centred rewards
+    :param critic_gamma_start: the critic's first discount, from which its horizon grows to ``gamma``'s
+        over the first 30 % of the run (``None``: ``gamma`` throughout)
     :param kwargs: see :class:`~sb3_dpg.common.base_class.LinearPolicyGradient`
 
     The step rule and critic defaults are shared by every task (the trust-region step, a 10-trial
@@ -54,6 +56,7 @@ class SPG(LinearPolicyGradient):
         critic_window: int = SHARED_DEFAULTS["critic_window"],
         critic_forgetting: float = SHARED_DEFAULTS["critic_forgetting"],
         critic_reward_centering: bool = SHARED_DEFAULTS["critic_reward_centering"],
+        critic_gamma_start: float | None = SHARED_DEFAULTS["critic_gamma_start"],
         **kwargs: Any,
     ) -> None:
         if not (isinstance(policy_std, (int, float)) and policy_std > 0):
@@ -78,6 +81,7 @@ class SPG(LinearPolicyGradient):
             critic_window=critic_window,
             critic_forgetting=critic_forgetting,
             critic_reward_centering=critic_reward_centering,
+            critic_gamma_start=critic_gamma_start,
             **kwargs,
         )
 
@@ -119,6 +123,7 @@ class ASPG(SPG):
         critic_window: int = 1,
         critic_forgetting: float = 0.9,
         critic_reward_centering: bool = False,
+        critic_gamma_start: float | None = None,
         **kwargs: Any,
     ) -> None:
         super().__init__(
@@ -128,6 +133,7 @@ class ASPG(SPG):
             critic_window=critic_window,
             critic_forgetting=critic_forgetting,
             critic_reward_centering=critic_reward_centering,
+            critic_gamma_start=critic_gamma_start,
             **kwargs,
         )
 
@@ -147,6 +153,7 @@ class ANSPG(SPG):
         critic_window: int = 1,
         critic_forgetting: float = 0.9,
         critic_reward_centering: bool = False,
+        critic_gamma_start: float | None = None,
         **kwargs: Any,
     ) -> None:
         super().__init__(
@@ -157,5 +164,6 @@ class ANSPG(SPG):
             critic_window=critic_window,
             critic_forgetting=critic_forgetting,
             critic_reward_centering=critic_reward_centering,
+            critic_gamma_start=critic_gamma_start,
             **kwargs,
         )

@@ -1,0 +1,185 @@
+"""
+The evidence behind the pieces of the shared learning rule, printed as tables.
+
+    python scripts/check_learning_rule.py [--seeds N] [--workers W]
+
+1. **The critic's first discount** (``critic_gamma_start``): on ``LQR2D-v0`` at the gain ``K = 0``,
+   the cosine between the compatible weights of one trial's critic fit and the true ``∂Q/∂a``
+   (from the discounted Lyapunov equation), with the critic's γ = 0.99 and 0.95, on 1 and 3 episodes.
+2. **The Toy MDP with blobs** (``ToyMDP-v0``, 4,000 steps, 25 seeds): the mean greedy discounted return
+   (200 episodes per seed) of ``NDPG(env)`` and ``DPG(env)`` with their defaults, of NDPG without the
+   trust region's averaging, and of NDPG with the averaging but σ annealed until the end of the run.
+3. **The LQR family** (``LQR1D-v0``, ``LQR2D-v0`` at 15k steps, ``LQR4D-v0`` at 15k and 20k): the
+   relative gain error of NDPG with its defaults and without the averaging, against the Riccati gain
+   at γ = 0.99.
+4. **Pendulum-v1** (the benchmark's 11 × 11 angle RBF features, 100k steps): NDPG's mean return over
+   20 deterministic episodes with its defaults and with a constant trust radius (``decay_trials=None``).
+
+About 7 minutes on 2 cores.
+"""
+
+from __future__ import annotations
+
+import argparse
+import concurrent.futures
+import os
+from typing import Any
+
+import numpy as np
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+#: Linear policy features without a bias and the LQR's value shape: the benchmark's LQR features.
+LQR_POLICY = dict(
+    features="linear",
+    features_kwargs=dict(bias=False),
+    value_features="quadratic",
+    value_features_kwargs=dict(linear_terms=False),
+)
+NO_AVERAGING = {"step_rule_kwargs": {"averaging_start": None}}
+ANNEAL_TO_THE_END = {"behaviour_std_kwargs": {"fraction": 1.0}}
+#: The trust region and exploration of the version before the averaging: σ annealed until the end, no averaging.
+PREVIOUS = {"behaviour_std_kwargs": {"fraction": 1.0}, "step_rule_kwargs": {"averaging_start": None}}
+CONSTANT_RADIUS = {"step_rule_kwargs": {"decay_trials": None}}
+#: The benchmark's Pendulum-v1 features: an 11 × 11 RBF grid over (θ, θ̇), θ read from (cos θ, sin θ).
+PENDULUM_POLICY = dict(features="rbf", features_kwargs=dict(angle_pairs=[(0, 1)], n_centres=[11, 11]))
+LQR_BUDGETS = (("LQR1D-v0", 15_000), ("LQR2D-v0", 15_000), ("LQR4D-v0", 15_000), ("LQR4D-v0", 20_000))
+GAMMA = 0.99
+
+
+def true_action_gradient(gamma: float) -> np.ndarray:
+    """:return: ``G`` with ``∂Q/∂a = G s`` on ``LQR2D-v0`` at ``K = 0``, ``a = 0``, discount ``gamma``"""
+    import scipy.linalg
+
+    from sb3_dpg_envs.lqr import lqr_parameters
+
+    lqr = lqr_parameters("LQR2D-v0")
+    # Q^0(s, a) = -sᵀQs - aᵀRa + γ V(As + Ba), V(x) = -xᵀPx + c: ∂Q/∂a at a = 0 is -2γ BᵀPA s.
+    value = scipy.linalg.solve_discrete_lyapunov(np.sqrt(gamma) * lqr.A.T, lqr.Q)
+    return -2 * gamma * lqr.B.T @ value @ lqr.A
+
+
+def _cosine(x: np.ndarray, y: np.ndarray) -> float:
+    return float(np.sum(x * y) / np.linalg.norm(x) / np.linalg.norm(y))
+
+
+def first_direction_cosine(critic_gamma: float, n_episodes: int, seed: int) -> float:
+    """:return: cos(w, ∂Q/∂a) of one trial's critic fit on ``LQR2D-v0`` at ``K = 0``"""
+    from sb3_dpg import NDPG
+
+    true_weights = true_action_gradient(critic_gamma)
+    model = NDPG(
+        "LQR2D-v0", seed=seed, n_episodes=n_episodes, gamma=critic_gamma, critic_gamma_start=None, policy_kwargs=LQR_POLICY
+    )
+    model.learn(1)  # one trial: the critic's first fit
+    weights = model.policy.critic.compatible_weights[: model.policy.n_params].reshape(true_weights.shape)
+    return _cosine(weights, true_weights)
+
+
+def toy_return(name: str, kwargs: dict[str, Any], seed: int) -> float:
+    """:return: the mean greedy discounted return over 200 episodes after 4,000 steps on ``ToyMDP-v0``"""
+    import gymnasium as gym
+
+    import sb3_dpg
+    from sb3_dpg.common.evaluation import evaluate_greedy
+
+    model = sb3_dpg.ALGORITHMS[name]("ToyMDP-v0", seed=seed, **kwargs).learn(4000)
+    env = gym.make("ToyMDP-v0").unwrapped
+    evaluation = evaluate_greedy(model.policy.greedy_actions(), env, 200, model.gamma, np.random.default_rng(10_000 + seed))
+    return float(np.mean(evaluation.discounted_returns))
+
+
+def lqr_gain_error(env_id: str, budget: int, kwargs: dict[str, Any], seed: int) -> float:
+    """:return: ``‖K - K*‖_F / ‖K*‖_F`` of NDPG after ``budget`` steps"""
+    import gymnasium as gym
+
+    from sb3_dpg import NDPG
+    from sb3_dpg_envs.lqr import gain_of, optimal_gain, relative_gain_error
+
+    model = NDPG(env_id, seed=seed, policy_kwargs=LQR_POLICY, **kwargs).learn(budget)
+    return relative_gain_error(gain_of(model), optimal_gain(gym.make(env_id).unwrapped, GAMMA).gain)
+
+
+def pendulum_return(kwargs: dict[str, Any], seed: int) -> float:
+    """:return: NDPG's mean return over 20 deterministic episodes after 100k steps on Pendulum-v1"""
+    import gymnasium as gym
+    from stable_baselines3.common.evaluation import evaluate_policy
+    from stable_baselines3.common.monitor import Monitor
+
+    from sb3_dpg import NDPG
+
+    model = NDPG("Pendulum-v1", seed=seed, policy_kwargs=PENDULUM_POLICY, **kwargs).learn(100_000)
+    env = Monitor(gym.make("Pendulum-v1"))
+    env.reset(seed=10_000 + seed)
+    mean_return, _ = evaluate_policy(model, env, n_eval_episodes=20, deterministic=True)
+    return float(mean_return)
+
+
+def _mean_and_ci(values: list[float]) -> str:
+    array = np.asarray(values)
+    return f"{array.mean():.3f} ± {1.96 * array.std(ddof=1) / np.sqrt(len(array)):.3f}"
+
+
+def print_first_directions(pool: concurrent.futures.Executor) -> None:
+    print("1. LQR2D-v0 at K = 0: cos(w, ∂Q/∂a) of the first critic fit, 12 seeds")
+    print(f"{'critic γ':>9} {'episodes':>9} {'cos > 0':>8} {'mean cos':>9}")
+    for critic_gamma in (0.99, 0.95):
+        for episodes in (1, 3):
+            cosines = list(pool.map(first_direction_cosine, [critic_gamma] * 12, [episodes] * 12, range(12)))
+            print(f"{critic_gamma:>9} {episodes:>9} {sum(c > 0 for c in cosines):>5}/12 {np.mean(cosines):>9.3f}")
+    print(f"cos(∂Q/∂a at γ = 0.99, at γ = 0.95) = {_cosine(true_action_gradient(0.99), true_action_gradient(0.95)):.3f}")
+
+
+def print_toy_returns(pool: concurrent.futures.Executor) -> None:
+    print("2. ToyMDP-v0, 4000 steps, 25 seeds: greedy discounted return (mean ± 95 % CI, min)")
+    variants = (
+        ("NDPG", {}, "NDPG defaults"),
+        ("DPG", {}, "DPG defaults"),
+        ("NDPG", NO_AVERAGING, "NDPG averaging_start=None"),
+        ("NDPG", ANNEAL_TO_THE_END, "NDPG σ annealed to the end"),
+        ("NDPG", PREVIOUS, "NDPG σ to the end, no avg."),
+    )
+    for name, kwargs, label in variants:
+        returns = list(pool.map(toy_return, [name] * 25, [kwargs] * 25, range(25)))
+        print(f"{label:<28} {_mean_and_ci(returns)}  min {min(returns):.3f}")
+
+
+def print_lqr_gain_errors(pool: concurrent.futures.Executor, seeds: range) -> None:
+    print(f"3. NDPG gain error, seeds {seeds.start}-{seeds.stop - 1}")
+    for env_id, budget in LQR_BUDGETS:
+        for kwargs, label in (({}, "defaults"), (NO_AVERAGING, "averaging_start=None")):
+            n = len(seeds)
+            errors = list(pool.map(lqr_gain_error, [env_id] * n, [budget] * n, [kwargs] * n, seeds))
+            listed = " ".join(f"{100 * e:.2f}%" for e in errors)
+            print(f"{env_id} {budget:>6} {label:<20} max {100 * max(errors):6.2f}%  {listed}")
+
+
+def print_pendulum_returns(pool: concurrent.futures.Executor, seeds: range) -> None:
+    print(f"4. Pendulum-v1, 100k steps, NDPG, seeds {seeds.start}-{seeds.stop - 1}: mean return of 20 deterministic episodes")
+    for kwargs, label in (({}, "defaults"), (CONSTANT_RADIUS, "decay_trials=None")):
+        returns = list(pool.map(pendulum_return, [kwargs] * len(seeds), seeds))
+        print(f"{label:<18} {_mean_and_ci(returns)}  " + " ".join(f"{r:.1f}" for r in returns))
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--seeds", type=int, default=6, help="seeds of parts 3 and 4 (part 1 runs 12, part 2 25)")
+    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--parts", default="1,2,3,4", help="which tables to print, e.g. 1,3")
+    args = parser.parse_args()
+    parts = {int(part) for part in args.parts.split(",")}
+    seeds = range(args.seeds)
+    with concurrent.futures.ProcessPoolExecutor(args.workers) as pool:
+        for part, table in (
+            (1, lambda: print_first_directions(pool)),
+            (2, lambda: print_toy_returns(pool)),
+            (3, lambda: print_lqr_gain_errors(pool, seeds)),
+            (4, lambda: print_pendulum_returns(pool, seeds)),
+        ):
+            if part in parts:
+                table()
+                print()
+
+
+if __name__ == "__main__":
+    main()
