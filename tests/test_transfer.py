@@ -226,6 +226,18 @@ def test_without_a_start_the_critic_discounts_with_gamma() -> None:
     assert model.critic_gamma == model.policy.critic.gamma == model.gamma
     # A start at or above gamma has nothing to anneal.
     assert NDPG("ToyMDP-v0", gamma=0.9, critic_gamma_start=0.95).learn(40).policy.critic.gamma == 0.9
+    # Undiscounted: γ₀ for the first fit, then the infinite horizon.
+    undiscounted = NDPG("ToyMDP-v0", gamma=1.0, critic_gamma_start=0.95)
+    discounts = []
+    train = undiscounted.train
+
+    def recording_train() -> None:
+        discounts.append(undiscounted.critic_gamma)
+        train()
+
+    undiscounted.train = recording_train  # type: ignore[method-assign]
+    undiscounted.learn(200)
+    assert discounts == [0.95] + [1.0] * 9
 
 
 @pytest.mark.parametrize(

@@ -664,12 +664,13 @@ class LinearPolicyGradient(BaseAlgorithm):
         if start is None or start >= self.gamma or self.planned_trials is None:
             return self.gamma
         progress = min(self.n_trials / (self.critic_gamma_fraction * self.planned_trials), 1.0)
-        if progress >= 1.0:
+        if progress == 0.0:
+            return start
+        if progress == 1.0 or self.gamma == 1.0:  # γ = 1: the horizon is infinite as soon as it grows
             return self.gamma
-        # The horizon 1/(1 - γ) grows linearly, from 1/(1 - γ₀) (γ = 1: an infinite horizon at the end).
-        start_horizon = 1.0 / (1.0 - start)
-        end_horizon = math.inf if self.gamma >= 1.0 else 1.0 / (1.0 - self.gamma)
-        return 1.0 - 1.0 / (start_horizon + (end_horizon - start_horizon) * progress) if progress > 0 else start
+        # The horizon 1/(1 - γ) grows linearly from 1/(1 - γ₀) to 1/(1 - gamma).
+        start_horizon, end_horizon = 1.0 / (1.0 - start), 1.0 / (1.0 - self.gamma)
+        return 1.0 - 1.0 / (start_horizon + (end_horizon - start_horizon) * progress)
 
     def _critic_data(self, batch: TrialBatch, behaviour_std: float) -> tuple[TrialBatch, float | np.ndarray]:
         """
