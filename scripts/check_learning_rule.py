@@ -15,7 +15,8 @@ The evidence behind the pieces of the shared learning rule, printed as tables.
 4. **Pendulum-v1** (the benchmark's 11 × 11 angle RBF features, 100k steps): NDPG's mean return over
    20 deterministic episodes with its defaults and with a constant trust radius (``decay_trials=None``).
 
-About 7 minutes on 2 cores.
+About 7 minutes on 2 cores; needs the ``bench`` extra, as ``benchmarks/control.py`` does, whose
+task definitions (feature maps, the LQRs' γ) it reuses.
 """
 
 from __future__ import annotations
@@ -23,28 +24,24 @@ from __future__ import annotations
 import argparse
 import concurrent.futures
 import os
+import sys
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "benchmarks"))
+import control  # the control benchmark's tasks: their feature maps and the LQRs' γ
 
-#: Linear policy features without a bias and the LQR's value shape: the benchmark's LQR features.
-LQR_POLICY = dict(
-    features="linear",
-    features_kwargs=dict(bias=False),
-    value_features="quadratic",
-    value_features_kwargs=dict(linear_terms=False),
-)
+LQR_POLICY = control.LQR_FEATURES
+PENDULUM_POLICY = control.TASKS["Pendulum-v1"].policy_kwargs
 NO_AVERAGING = {"step_rule_kwargs": {"averaging_start": None}}
 ANNEAL_TO_THE_END = {"behaviour_std_kwargs": {"fraction": 1.0}}
 #: The trust region and exploration of the version before the averaging: σ annealed until the end, no averaging.
 PREVIOUS = {"behaviour_std_kwargs": {"fraction": 1.0}, "step_rule_kwargs": {"averaging_start": None}}
 CONSTANT_RADIUS = {"step_rule_kwargs": {"decay_trials": None}}
-#: The benchmark's Pendulum-v1 features: an 11 × 11 RBF grid over (θ, θ̇), θ read from (cos θ, sin θ).
-PENDULUM_POLICY = dict(features="rbf", features_kwargs=dict(angle_pairs=[(0, 1)], n_centres=[11, 11]))
 LQR_BUDGETS = (("LQR1D-v0", 15_000), ("LQR2D-v0", 15_000), ("LQR4D-v0", 15_000), ("LQR4D-v0", 20_000))
-GAMMA = 0.99
 
 
 def true_action_gradient(gamma: float) -> np.ndarray:
@@ -97,7 +94,7 @@ def lqr_gain_error(env_id: str, budget: int, kwargs: dict[str, Any], seed: int) 
     from sb3_dpg_envs.lqr import gain_of, optimal_gain, relative_gain_error
 
     model = NDPG(env_id, seed=seed, policy_kwargs=LQR_POLICY, **kwargs).learn(budget)
-    return relative_gain_error(gain_of(model), optimal_gain(gym.make(env_id).unwrapped, GAMMA).gain)
+    return relative_gain_error(gain_of(model), optimal_gain(gym.make(env_id).unwrapped, control.LQR_GAMMA).gain)
 
 
 def pendulum_return(kwargs: dict[str, Any], seed: int) -> float:

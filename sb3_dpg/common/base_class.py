@@ -145,7 +145,7 @@ def _legacy_attributes(path: str | pathlib.Path | io.BufferedIOBase) -> dict[str
     if "critic_window" not in data:
         legacy.update(critic_window=1, critic_reward_centering=False)
     if "critic_gamma_start" not in data:
-        legacy.update(critic_gamma_start=None, critic_gamma_fraction=0.5, planned_trials=None)
+        legacy.update(critic_gamma_start=None, critic_gamma_fraction=0.3, planned_trials=None)
     if "exploration" not in data:
         behaviour_std = data.get("behaviour_std")
         exploration = None if behaviour_std is None else make_exploration(behaviour_std)

@@ -607,8 +607,9 @@ class TrustRegionStep(StepRule):
         if newton is not None and curvature is not None and weights is not None and curvature < 0.0:
             newton_length = newton * geometry.rms_change(weights) / -curvature
             if newton_length < length:
-                self.averaged_trials += self._averaging()
                 length = newton_length
+                if self._averaging():
+                    self.averaged_trials += 1
         self.last_change = length
         scale = length / rms
         delta = scale * direction
