@@ -103,7 +103,9 @@ REPOSITORY = Path(__file__).resolve().parent.parent
 
 LINEAR = dict(features="linear")
 LINEAR_NO_BIAS = dict(features="linear", features_kwargs=dict(bias=False))
-PENDULUM_FEATURES = dict(features="rbf", features_kwargs=dict(angle_pairs=[(0, 1)], n_centres=[11, 11]))
+#: The angle from (cos θ, sin θ): a 13 × 13 RBF grid over (θ, θ̇) with wrapped distance. Chosen on Pendulum-v1
+#: itself, among 9 × 9, 11 × 11, 13 × 13, 15 × 15 and 15 × 11 grids (NDPG's defaults, 100k steps).
+PENDULUM_FEATURES = dict(features="rbf", features_kwargs=dict(angle_pairs=[(0, 1)], n_centres=[13, 13]))
 #: A linear gain (no bias) and the LQR's value shape, a quadratic form plus a constant, as the baseline.
 LQR_FEATURES = dict(LINEAR_NO_BIAS, value_features="quadratic", value_features_kwargs=dict(linear_terms=False))
 
@@ -131,10 +133,7 @@ class Task:
 #: (50k); 20k/50k for the MuJoCo tasks (a fraction of rl-zoo's 1M, to keep the peers affordable);
 #: the thesis's 200 trials (one episode each) for its MDPs; 200 episodes (400 for 4-D) for the LQRs.
 TASKS: dict[str, Task] = {
-    # The angle from (cos θ, sin θ): an 11 × 11 RBF grid over (θ, θ̇) with wrapped distance.
-    "Pendulum-v1": Task(
-        "classic", 20_000, dict(features="rbf", features_kwargs=dict(angle_pairs=[(0, 1)], n_centres=[11, 11]))
-    ),
+    "Pendulum-v1": Task("classic", 20_000, PENDULUM_FEATURES),
     "MountainCarContinuous-v0": Task("classic", 50_000, dict(features_kwargs=dict(n_centres=5))),
     "InvertedPendulum-v5": Task("mujoco", 20_000, LINEAR, curve_episodes=5),  # unbounded observations
     "Swimmer-v5": Task("mujoco", 50_000, LINEAR, curve_episodes=5),

@@ -12,7 +12,7 @@ The evidence behind the pieces of the shared learning rule, printed as tables.
 3. **The LQR family** (``LQR1D-v0``, ``LQR2D-v0`` at 15k steps, ``LQR4D-v0`` at 15k and 20k): the
    relative gain error of NDPG with its defaults and without the averaging, against the Riccati gain
    at γ = 0.99.
-4. **Pendulum-v1** (the benchmark's 11 × 11 angle RBF features, 100k steps): NDPG's mean return over
+4. **Pendulum-v1** (the benchmark's 13 × 13 angle RBF features, 100k steps): NDPG's mean return over
    20 deterministic episodes with its defaults and with a constant trust radius (``decay_trials=None``).
 
 About 7 minutes on 2 cores; needs the ``bench`` extra, as ``benchmarks/control.py`` does, whose

@@ -125,7 +125,8 @@ CartPoleMDP-v0:
         eval_freq: 1
         n_eval_episodes: 10
 
-# The angle is read from (cos θ, sin θ): an 11 × 11 RBF grid over (θ, θ̇) with wrapped distance.
+# The angle is read from (cos θ, sin θ): a 13 × 13 RBF grid over (θ, θ̇) with wrapped distance (the grid
+# chosen on Pendulum-v1 itself, among 9 to 15 centres per dimension, with NDPG's defaults at 100k steps).
 Pendulum-v1:
   n_timesteps: 100000
   policy: LinearPolicy
@@ -146,8 +147,8 @@ Pendulum-v1:
   on_nonfinite: raise
   log_interval: 10
   stats_window_size: 100
-  policy_kwargs: dict(features='rbf', features_kwargs=dict(angle_pairs=[(0, 1)], n_centres=[11,
-    11]), init_scale=0.0)
+  policy_kwargs: dict(features='rbf', features_kwargs=dict(angle_pairs=[(0, 1)], n_centres=[13,
+    13]), init_scale=0.0)
   critic_window: 10
   critic_reward_centering: true
   critic_gamma_start: 0.95
