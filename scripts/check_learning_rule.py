@@ -8,14 +8,21 @@ The evidence behind the pieces of the shared learning rule, printed as tables.
    (from the discounted Lyapunov equation), with the critic's γ = 0.99 and 0.95, on 1 and 3 episodes.
 2. **The Toy MDP with blobs** (``ToyMDP-v0``, 4,000 steps, 25 seeds): the mean greedy discounted return
    (200 episodes per seed) of ``NDPG(env)`` and ``DPG(env)`` with their defaults, of NDPG without the
-   trust region's averaging, and of NDPG with the averaging but σ annealed until the end of the run.
+   trust region's averaging, of NDPG with the averaging but σ annealed until the end of the run, and of
+   NDPG with the anneal alone (``behaviour_std="anneal"``).
 3. **The LQR family** (``LQR1D-v0``, ``LQR2D-v0`` at 15k steps, ``LQR4D-v0`` at 15k and 20k): the
    relative gain error of NDPG with its defaults and without the averaging, against the Riccati gain
    at γ = 0.99.
 4. **Pendulum-v1** (the benchmark's 13 × 13 angle RBF features, 100k steps): NDPG's mean return over
-   20 deterministic episodes with its defaults and with a constant trust radius (``decay_trials=None``).
+   20 deterministic episodes with its defaults and with a constant trust radius (``decay_trials=None``),
+   each with the default exploration and with the anneal alone (``behaviour_std="anneal"``, the default
+   before ``"adaptive"``).
+5. **The adaptive exploration** (``behaviour_std="adaptive"``, the default) against the anneal alone
+   and against a fixed white σ = 0.4: NDPG on Swimmer-v5 (50k steps, 10 seeds; the benchmark's linear features) and
+   on MountainCarContinuous-v0 (50k steps, 8 seeds; 5 RBF centres per dimension), the mean return over
+   20 deterministic episodes.
 
-About 7 minutes on 2 cores; needs the ``bench`` extra, as ``benchmarks/control.py`` does, whose
+About 15 minutes on 2 cores; needs the ``bench`` extra, as ``benchmarks/control.py`` does, whose
 task definitions (feature maps, the LQRs' γ) it reuses.
 """
 
@@ -41,6 +48,12 @@ ANNEAL_TO_THE_END = {"behaviour_std_kwargs": {"fraction": 1.0}}
 #: The trust region and exploration of the version before the averaging: σ annealed until the end, no averaging.
 PREVIOUS = {"behaviour_std_kwargs": {"fraction": 1.0}, "step_rule_kwargs": {"averaging_start": None}}
 CONSTANT_RADIUS = {"step_rule_kwargs": {"decay_trials": None}}
+ANNEAL = {"behaviour_std": "anneal"}
+EXPLORATION_VARIANTS = (
+    ({}, "defaults (adaptive)"),
+    (ANNEAL, "anneal"),
+    ({"behaviour_std": 0.4}, "fixed σ = 0.4, white"),
+)
 LQR_BUDGETS = (("LQR1D-v0", 15_000), ("LQR2D-v0", 15_000), ("LQR4D-v0", 15_000), ("LQR4D-v0", 20_000))
 
 
@@ -97,19 +110,24 @@ def lqr_gain_error(env_id: str, budget: int, kwargs: dict[str, Any], seed: int) 
     return relative_gain_error(gain_of(model), optimal_gain(gym.make(env_id).unwrapped, control.LQR_GAMMA).gain)
 
 
-def pendulum_return(kwargs: dict[str, Any], seed: int) -> float:
-    """:return: NDPG's mean return over 20 deterministic episodes after 100k steps on Pendulum-v1"""
+def final_return(env_id: str, budget: int, kwargs: dict[str, Any], seed: int) -> float:
+    """:return: NDPG's mean return over 20 deterministic episodes after ``budget`` steps, the benchmark's features"""
     import gymnasium as gym
     from stable_baselines3.common.evaluation import evaluate_policy
     from stable_baselines3.common.monitor import Monitor
 
     from sb3_dpg import NDPG
 
-    model = NDPG("Pendulum-v1", seed=seed, policy_kwargs=PENDULUM_POLICY, **kwargs).learn(100_000)
-    env = Monitor(gym.make("Pendulum-v1"))
+    model = NDPG(env_id, seed=seed, policy_kwargs=control.TASKS[env_id].policy_kwargs, **kwargs).learn(budget)
+    env = Monitor(gym.make(env_id))
     env.reset(seed=10_000 + seed)
     mean_return, _ = evaluate_policy(model, env, n_eval_episodes=20, deterministic=True)
     return float(mean_return)
+
+
+def pendulum_return(kwargs: dict[str, Any], seed: int) -> float:
+    """:return: NDPG's mean return over 20 deterministic episodes after 100k steps on Pendulum-v1"""
+    return final_return("Pendulum-v1", 100_000, kwargs, seed)
 
 
 def _mean_and_ci(values: list[float]) -> str:
@@ -135,6 +153,7 @@ def print_toy_returns(pool: concurrent.futures.Executor) -> None:
         ("NDPG", NO_AVERAGING, "NDPG averaging_start=None"),
         ("NDPG", ANNEAL_TO_THE_END, "NDPG σ annealed to the end"),
         ("NDPG", PREVIOUS, "NDPG σ to the end, no avg."),
+        ("NDPG", ANNEAL, "NDPG anneal"),
     )
     for name, kwargs, label in variants:
         returns = list(pool.map(toy_return, [name] * 25, [kwargs] * 25, range(25)))
@@ -153,16 +172,30 @@ def print_lqr_gain_errors(pool: concurrent.futures.Executor, seeds: range) -> No
 
 def print_pendulum_returns(pool: concurrent.futures.Executor, seeds: range) -> None:
     print(f"4. Pendulum-v1, 100k steps, NDPG, seeds {seeds.start}-{seeds.stop - 1}: mean return of 20 deterministic episodes")
-    for kwargs, label in (({}, "defaults"), (CONSTANT_RADIUS, "decay_trials=None")):
+    variants = (
+        ({}, "defaults"),
+        (CONSTANT_RADIUS, "decay_trials=None"),
+        (ANNEAL, "anneal"),
+        ({**ANNEAL, **CONSTANT_RADIUS}, "anneal, no decay"),
+    )
+    for kwargs, label in variants:
         returns = list(pool.map(pendulum_return, [kwargs] * len(seeds), seeds))
         print(f"{label:<18} {_mean_and_ci(returns)}  " + " ".join(f"{r:.1f}" for r in returns))
+
+
+def print_exploration_returns(pool: concurrent.futures.Executor) -> None:
+    print("5. NDPG's exploration: mean return of 20 deterministic episodes (mean ± 95 % CI, min)")
+    for env_id, budget, n_seeds in (("Swimmer-v5", 50_000, 10), ("MountainCarContinuous-v0", 50_000, 8)):
+        for kwargs, label in EXPLORATION_VARIANTS:
+            returns = list(pool.map(final_return, [env_id] * n_seeds, [budget] * n_seeds, [kwargs] * n_seeds, range(n_seeds)))
+            print(f"{env_id:<25} {label:<24} {_mean_and_ci(returns)}  min {min(returns):.1f}")
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--seeds", type=int, default=6, help="seeds of parts 3 and 4 (part 1 runs 12, part 2 25)")
     parser.add_argument("--workers", type=int, default=2)
-    parser.add_argument("--parts", default="1,2,3,4", help="which tables to print, e.g. 1,3")
+    parser.add_argument("--parts", default="1,2,3,4,5", help="which tables to print, e.g. 1,3")
     args = parser.parse_args()
     parts = {int(part) for part in args.parts.split(",")}
     seeds = range(args.seeds)
@@ -172,6 +205,7 @@ def main() -> None:
             (2, lambda: print_toy_returns(pool)),
             (3, lambda: print_lqr_gain_errors(pool, seeds)),
             (4, lambda: print_pendulum_returns(pool, seeds)),
+            (5, lambda: print_exploration_returns(pool)),
         ):
             if part in parts:
                 table()

@@ -1,7 +1,8 @@
 """
-σ_β and the noise's correlation ρ over the trials, and the greedy return, for NDPG's annealed exploration
-on the Toy MDP and on MountainCarContinuous-v0 (NDPG's defaults: on both, the noise's correlation time
-starts at 5 % of the horizon and is annealed with σ_β to white noise).
+σ_β and the noise's correlation ρ over the trials, and the greedy return, for NDPG's default exploration
+(``behaviour_std="adaptive"``) on the Toy MDP, on MountainCarContinuous-v0 and on Swimmer-v5: σ_β follows
+the anneal from 0.4 to 0.1 over the first half of the run unless the critic still sees its maximum far
+away, and the noise's correlation time starts at 5 % of the horizon and is annealed to white noise.
 
     python scripts/exploration_figure.py --seeds 3 --out docs/figures/exploration.png
 
@@ -32,6 +33,7 @@ RUNS: dict[str, tuple[int, dict[str, Any], dict[str, Any]]] = {
         dict(policy_kwargs=dict(features_kwargs=dict(n_centres=5))),
         dict(eval_freq=2, n_eval_episodes=3),
     ),
+    "Swimmer-v5": (50_000, dict(policy_kwargs=dict(features="linear")), dict(eval_freq=5, n_eval_episodes=2)),
 }
 
 

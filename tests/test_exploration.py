@@ -60,6 +60,7 @@ def annealed_rho(trial: int, trials: int, horizon: int, correlation_time: float 
 
 
 def test_ndpg_defaults_take_the_horizon_of_the_env() -> None:
+    # The default rule ("adaptive") anneals the anneal's correlation time, 5 % of the horizon.
     record = RecordCorrelation()
     NDPG("ToyMDP-v0", seed=0).learn(40, callback=record)  # a 20-step time limit, 2 trials
     assert record.correlations == pytest.approx([math.exp(-1.0), annealed_rho(1, 2, 20)], rel=1e-12)
@@ -70,7 +71,7 @@ def test_ndpg_defaults_take_the_horizon_of_the_env() -> None:
 
 def test_the_correlation_time_anneals_with_sigma_to_white_noise() -> None:
     record = RecordCorrelation()
-    model = NDPG("ToyMDP-v0", seed=0).learn(400, callback=record)  # 20 trials
+    model = NDPG("ToyMDP-v0", behaviour_std="anneal", seed=0).learn(400, callback=record)  # 20 trials
     assert record.correlations == pytest.approx([annealed_rho(k, 20, 20) for k in range(20)], rel=1e-12)
     # Falling over the first half, white noise over the second.
     assert np.all(np.diff(record.correlations[:11]) < 0) and not any(record.correlations[10:])
@@ -79,7 +80,9 @@ def test_the_correlation_time_anneals_with_sigma_to_white_noise() -> None:
 
 def test_without_annealing_the_correlation_time_stays() -> None:
     record = RecordCorrelation()
-    NDPG("ToyMDP-v0", seed=0, behaviour_std_kwargs=dict(anneal_correlation=False)).learn(200, callback=record)
+    NDPG("ToyMDP-v0", seed=0, behaviour_std="anneal", behaviour_std_kwargs=dict(anneal_correlation=False)).learn(
+        200, callback=record
+    )
     np.testing.assert_allclose(record.correlations, math.exp(-1.0), rtol=1e-12)
     with pytest.raises(ValueError, match="anneal_correlation"):
         AnnealedExploration(anneal_correlation="yes")  # type: ignore[arg-type]
@@ -89,12 +92,12 @@ def test_without_a_time_limit_the_trial_length_is_the_horizon() -> None:
     env = gym.make("ToyMDP-v0").unwrapped  # no TimeLimit, no spec horizon
     env.spec = None
     record = RecordCorrelation()
-    NDPG(env, n_steps=10, seed=0).learn(30, callback=record)
+    NDPG(env, n_steps=10, behaviour_std="anneal", seed=0).learn(30, callback=record)
     assert record.correlations == pytest.approx([annealed_rho(k, 3, 10) for k in range(3)], rel=1e-12)
 
 
 def test_the_correlation_is_logged_and_saved(tmp_path) -> None:
-    model = NDPG("ToyMDP-v0", seed=0, log_interval=1)
+    model = NDPG("ToyMDP-v0", behaviour_std="anneal", seed=0, log_interval=1)
     model.set_logger(configure(str(tmp_path), ["csv"]))
     record = RecordCorrelation()
     model.learn(100, callback=record)

@@ -278,7 +278,7 @@ def test_a_float_is_constant_exploration() -> None:
 
 
 def test_annealed_exploration_falls_linearly_over_the_first_half_and_is_logged(tmp_path) -> None:
-    model = NDPG("ToyMDP-v0", seed=0, log_interval=1)
+    model = NDPG("ToyMDP-v0", behaviour_std="anneal", seed=0, log_interval=1)
     model.set_logger(configure(str(tmp_path), ["csv"]))
     model.learn(20 * 20)
     assert isinstance(model.exploration, AnnealedExploration)

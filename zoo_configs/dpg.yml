@@ -2,7 +2,8 @@
 # Every constructor argument is spelled out. The learning rule is the same for every env -- the class's
 # defaults: the trust-region step in action space, a critic refitted on the last 10 trials with centred
 # rewards whose discount grows from 0.95 to gamma over the first 30 % of the run, exploration annealed
-# from σ = 0.4 to 0.1 over the first half; only the features and the budgets differ.
+# from σ = 0.4 to 0.1 over the first half but kept as wide as half the distance the critic sees to its
+# maximum (behaviour_std: adaptive); only the features and the budgets differ.
 # The learning curve (the greedy discounted return) is the callback entry, as rl-zoo attaches callbacks.
 # Train with:  sb3-dpg zoo train --algo dpg --env <env id> -f logs
 
@@ -16,7 +17,7 @@ ToyMDP-v0:
   n_episodes: 1
   n_steps: null
   gamma: 0.99
-  behaviour_std: anneal
+  behaviour_std: adaptive
   critic_ridge: 0.03
   critic_forgetting: 0.0
   critic_recursive: false
@@ -44,7 +45,7 @@ ToyMDPNoBlobs-v0:
   n_episodes: 1
   n_steps: null
   gamma: 0.99
-  behaviour_std: anneal
+  behaviour_std: adaptive
   critic_ridge: 0.03
   critic_forgetting: 0.0
   critic_recursive: false
@@ -72,7 +73,7 @@ GridWorldMDP-v0:
   n_episodes: 1
   n_steps: null
   gamma: 0.99
-  behaviour_std: anneal
+  behaviour_std: adaptive
   critic_ridge: 0.03
   critic_forgetting: 0.0
   critic_recursive: false
@@ -100,7 +101,7 @@ CartPoleMDP-v0:
   n_episodes: 1
   n_steps: null
   gamma: 0.99
-  behaviour_std: anneal
+  behaviour_std: adaptive
   critic_ridge: 0.03
   critic_forgetting: 0.0
   critic_recursive: false
@@ -130,7 +131,7 @@ Pendulum-v1:
   n_episodes: 1
   n_steps: null
   gamma: 0.99
-  behaviour_std: anneal
+  behaviour_std: adaptive
   critic_ridge: 0.03
   critic_forgetting: 0.0
   critic_recursive: false
@@ -159,7 +160,7 @@ MountainCarContinuous-v0:
   n_episodes: 1
   n_steps: null
   gamma: 0.99
-  behaviour_std: anneal
+  behaviour_std: adaptive
   critic_ridge: 0.03
   critic_forgetting: 0.0
   critic_recursive: false

@@ -44,14 +44,16 @@ SelfLinearPolicyGradient = TypeVar("SelfLinearPolicyGradient", bound="LinearPoli
 DIRECTIONS = ("vanilla", "natural")
 
 #: The learning-rule defaults of DPG, NDPG (and, for the step and the critic, SPG, NSPG), the same for
-#: every task: a step measured in action space, exploration annealed over the run, and a critic refitted
+#: every task: a step measured in action space, exploration annealed over the run but kept as wide as
+#: the distance the critic sees to its maximum (:class:`~sb3_dpg.common.exploration.AdaptiveExploration`),
+#: and a critic refitted
 #: for the current θ on the last 10 trials with centred rewards, whose horizon grows from 20 steps
 #: (γ = 0.95) to the task's over the first 30 % of the run. The run has two phases: over its first half
 #: σ anneals, and over its second the trust region averages its Newton steps (:class:`TrustRegionStep`).
 #: Only the feature maps differ per task.
 SHARED_DEFAULTS: dict[str, Any] = {
     "step_rule": "trust_region",
-    "behaviour_std": "anneal",
+    "behaviour_std": "adaptive",
     "critic_window": 10,
     "critic_forgetting": 0.0,
     "critic_reward_centering": True,
@@ -184,7 +186,7 @@ class LinearPolicyGradient(BaseAlgorithm):
     :param gamma: discount factor
     :param behaviour_std: the behaviour noise (:mod:`~sb3_dpg.common.exploration`): a float ``σ_β``,
         the standard deviation of white Gaussian noise, or the name of an exploration rule
-        (``"constant"``, ``"anneal"``, ...) or an :class:`~sb3_dpg.common.exploration.Exploration`; in the
+        (``"constant"``, ``"anneal"``, ``"adaptive"``, ...) or an :class:`~sb3_dpg.common.exploration.Exploration`; in the
         policy's normalised action units (half-widths of the action box)
     :param critic_ridge: ridge term ``λ`` of LSTD-Q
     :param critic_forgetting: forgetting factor ``κ`` for critic statistics kept across trials
@@ -394,7 +396,8 @@ class LinearPolicyGradient(BaseAlgorithm):
             critic_ridge=self.critic_ridge,
             critic_forgetting=self.critic_forgetting,
             critic_recursive=self.critic_recursive,
-            critic_curvature=self.step_rule.uses_curvature,
+            critic_curvature=self.step_rule.uses_curvature
+            or (self.exploration is not None and self.exploration.uses_curvature),
             critic_reward_centering=self.critic_reward_centering,
             seed=self.seed,
         )
@@ -652,6 +655,7 @@ class LinearPolicyGradient(BaseAlgorithm):
         update = self.step_rule.step(theta.copy(), estimate_at)
         theta += update.delta
         if self.exploration is not None:
+            self.exploration.observe(update.estimate)
             self.exploration.end_trial()
         self.n_trials += 1
         self._n_updates += 1

@@ -37,11 +37,14 @@ from __future__ import annotations
 import math
 from abc import ABC, abstractmethod
 from collections.abc import Callable
-from typing import Any, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 
 from sb3_dpg.common.noise import BlockNormalNoise
+
+if TYPE_CHECKING:
+    from sb3_dpg.common.step_rules import DirectionEstimate
 
 EXPLORATION_RULES: dict[str, type[Exploration]] = {}
 
@@ -75,6 +78,8 @@ class Exploration(ABC):
     """
 
     name: ClassVar[str] = ""
+    #: Whether the rule reads the critic's curvature estimate in :meth:`observe` (the policy's critic then has the feature).
+    uses_curvature: ClassVar[bool] = False
     #: Optuna search space of the rule's keyword arguments: name -> (low, high, log scale).
     search_space: ClassVar[dict[str, tuple[float, float, bool]]] = {"correlation": (0.0, 0.99, False)}
 
@@ -119,8 +124,16 @@ class Exploration(ABC):
         self.horizon = horizon
         self._set_correlation()
 
+    def observe(self, estimate: DirectionEstimate) -> None:
+        """
+        Read what the trial's update estimated (called after the step, before :meth:`end_trial`);
+        rules on a schedule ignore it.
+
+        :param estimate: the critic's estimate the step rule stepped from
+        """
+
     def end_trial(self) -> None:
-        """Advance to the next trial (adaptive rules also read what the trial showed)."""
+        """Advance to the next trial."""
         self.t += 1
         self._set_correlation()
 
@@ -285,6 +298,103 @@ class AnnealedExploration(Exploration):
         if self.correlation_time is None or not self.anneal_correlation:
             return self.correlation_time
         return self.correlation_time * (1.0 - self.progress)
+
+
+@register_exploration("adaptive")
+class AdaptiveExploration(AnnealedExploration):
+    """
+    ``σ_t`` as wide as the distance the critic sees to its maximum, and never narrower than the anneal
+    of :class:`AnnealedExploration` (whose schedule, correlation included, it keeps).
+
+    After each trial the critic's quadratic model of ``Q`` along the actions -- the compatible weights
+    ``w``, so ``∇_aQ(s) = Wᵀφ(s)``, and the curvature ``h`` of the feature ``½‖a - μ‖²`` (see
+    :class:`~sb3_dpg.common.step_rules.TrustRegionStep`'s ``newton``) -- puts the greedy action at
+    ``μ(s) + ∇_aQ(s)/|h|`` where ``h < 0``. Within the action box the mean action is then
+
+        ``d = √(mean_s ‖clip(μ(s) + ∇_aQ(s)/|h|) - clip(μ(s))‖²)``
+
+    away from it (half-widths of the box; a state whose mean is at the edge with the maximum beyond has
+    no distance left). ``d̄_t`` is the running geometric mean of ``d`` over about ``memory`` trials, with
+    ``d`` clipped to ``[initial/20, initial]/scale`` (a concave-free fit, ``h >= 0``, counts as the upper
+    end), and
+
+        ``σ_t = max(σ_anneal(t), min(scale · d̄_t, initial))``.
+
+    That the best search width is proportional to the distance from the optimum is the progress-rate
+    result of evolution strategies on a quadratic (Rechenberg 1973; Beyer 2001, ch. 3), which the step
+    size control of CMA-ES tracks (Hansen & Ostermeier 2001). Here the critic measures the distance.
+    Where the schedule's ``σ`` is already as wide as the critic's distance calls for (the Toy MDP, the
+    LQRs), nothing changes. Where the critic still sees the maximum far away when the anneal ends (a
+    swimming gait that is still improving), ``σ`` stays wide, and the critic keeps the larger samples of
+    the action's effect that narrow noise would drown.
+
+    The rule reads the critic's curvature, so the policy's critic gets the curvature feature whatever
+    the step rule.
+
+    :param initial: ``σ_1``, and the widest ``σ``
+    :param final: the anneal's ``σ`` at the end of its schedule, the narrowest
+    :param fraction: the share of the planned trials over which the anneal falls
+    :param scale: ``σ`` per unit of the distance ``d̄`` (``scale = 0.5``: explore half the way to the
+        critic's maximum)
+    :param memory: trials over which ``d̄`` averages (its running mean's weight is ``1/memory``)
+    :param correlation: ``ρ`` (if given, instead of ``correlation_time``)
+    :param correlation_time: the noise's correlation time as a fraction of the episode horizon (default
+        5 %, as the anneal's), annealed to zero on the anneal's schedule with ``anneal_correlation``
+    :param anneal_correlation: see :class:`AnnealedExploration`
+    """
+
+    uses_curvature: ClassVar[bool] = True
+    search_space: ClassVar[dict[str, tuple[float, float, bool]]] = {
+        **AnnealedExploration.search_space,
+        "scale": (0.1, 2.0, True),
+        "memory": (1.0, 20.0, True),
+    }
+
+    def __init__(
+        self,
+        initial: float = 0.4,
+        final: float = 0.1,
+        fraction: float = 0.5,
+        scale: float = 0.5,
+        memory: float = 5.0,
+        correlation: float | None = None,
+        correlation_time: float | None = 0.05,
+        anneal_correlation: bool = True,
+    ) -> None:
+        super().__init__(initial, final, fraction, correlation, correlation_time, anneal_correlation)
+        if not (isinstance(scale, (int, float, np.floating, np.integer)) and math.isfinite(scale) and scale > 0):
+            raise ValueError(f"scale must be a finite number > 0, got {scale!r}")
+        if not (isinstance(memory, (int, float, np.floating, np.integer)) and math.isfinite(memory) and memory >= 1):
+            raise ValueError(f"memory must be a finite number >= 1 (1: the last trial's distance alone), got {memory!r}")
+        if self.initial <= 0.0:
+            raise ValueError(f"initial must be > 0 for the adaptive rule (it is the widest σ), got {initial!r}")
+        self.scale = float(scale)
+        self.memory = float(memory)
+        self.log_distance = math.log(self.initial / self.scale)
+
+    @property
+    def distance(self) -> float:
+        """:return: ``d̄_t``, the running geometric mean of the distance to the critic's maximum"""
+        return math.exp(self.log_distance)
+
+    @property
+    def std(self) -> float:
+        return max(super().std, min(self.scale * self.distance, self.initial))
+
+    def observe(self, estimate: DirectionEstimate) -> None:
+        lowest, highest = self.initial / (20.0 * self.scale), self.initial / self.scale
+        distance = highest
+        curvature, weights, geometry = estimate.curvature, estimate.compatible_weights, estimate.geometry
+        if curvature is not None and curvature < 0.0 and weights is not None and geometry is not None:
+            start = np.clip(geometry.mean, -1.0, 1.0)
+            target = np.clip(geometry.mean + geometry.action_change(weights) / -curvature, -1.0, 1.0)
+            distance = math.sqrt(float(np.mean(np.sum((target - start) ** 2, axis=1))))
+            if not math.isfinite(distance):
+                return  # a diverged fit says nothing about the distance
+        self.log_distance += (math.log(min(max(distance, lowest), highest)) - self.log_distance) / self.memory
+
+    def diagnostics(self) -> dict[str, float]:
+        return {**super().diagnostics(), "exploration_distance": self.distance}
 
 
 def _check_std(name: str, value: float) -> None:

@@ -487,8 +487,9 @@ class TrustRegionStep(StepRule):
     :param decay_trials: trials over which the radius falls by ``√2`` (default 50). Where the critic's
         curvature is rarely concave, the Newton length seldom applies, and at a constant radius the
         policy keeps moving by ``ε`` a trial along the critic's noisy directions (NDPG on Pendulum-v1 with
-        13 × 13 angle RBF features: -193 ± 27 after 100k steps at a constant radius, -165 ± 23 with the
-        decay, 6 seeds). The radii
+        13 × 13 angle RBF features and σ annealed, ``behaviour_std="anneal"``: -193 ± 27 after 100k steps
+        at a constant radius, -165 ± 23 with the decay, 6 seeds; with the default exploration, which keeps
+        σ wide there, the two are level, -154 ± 20 and -153 ± 23). The radii
         still sum to infinity (``Σ ε_t = ∞``, Robbins & Monro 1951), so the policy can travel any
         distance. ``None`` keeps the radius constant
     :param action_bound: the box edge of the projection (``None`` disables it)
@@ -511,7 +512,7 @@ class TrustRegionStep(StepRule):
         Juditsky 1992), which take the trial-to-trial noise of the critic's estimates out of the final
         θ (on the LQRs of ``sb3_dpg_envs`` it divides the gain error by about 4). Trials whose step the
         radius set do not count, so a policy still far from a maximum keeps moving. The default, 0.5,
-        is where the default exploration (``"anneal"``) stops annealing: while σ falls, the maximiser of
+        is where the default exploration's anneal (``"adaptive"``, ``"anneal"``) stops: while σ falls, the maximiser of
         the σ-smoothed objective moves, and averaging would hold θ behind it (on the Toy MDP, with σ
         annealed to the end of the run, 19.37 instead of 19.66). ``None`` keeps ``η``
     :param max_step_norm: cap on ``‖Δθ‖``
