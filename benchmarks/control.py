@@ -155,9 +155,9 @@ TASKS: dict[str, Task] = {
 }
 
 PEER_CLASSES: dict[str, type[BaseAlgorithm]] = {"SAC": SAC, "TD3": TD3, "ARS": ARS}
-#: NDPG with a fixed white-noise σ_β instead of its default exploration (σ annealed, the noise correlated over
-#: 5 % of the horizon at the start and white at the end): the check that the default is no worse on a task
-#: than the best of these fixed σ.
+#: NDPG with a fixed white-noise σ_β instead of its default exploration ("adaptive": σ annealed but kept as
+#: wide as half the critic's distance to its maximum, the noise correlated over 5 % of the horizon at the
+#: start and white at the end): the check that the default is no worse on a task than the best of these fixed σ.
 FIXED_STD_VARIANTS: dict[str, tuple[str, float]] = {f"NDPG σ={std:g}": ("NDPG", std) for std in (0.1, 0.2, 0.4)}
 ALGORITHM_NAMES: tuple[str, ...] = (*SB3_DPG_ALGORITHMS, *FIXED_STD_VARIANTS, *PEER_CLASSES)
 ALGORITHM_GROUPS: dict[str, tuple[str, ...]] = {
@@ -975,7 +975,8 @@ def exploration_check(summary: list[dict[str, Any]], tasks: Sequence[str]) -> li
         "",
         "## NDPG's default exploration against fixed σ",
         "",
-        "NDPG's default (σ_β annealed 0.4 → 0.1, the noise's correlation time annealed from 5 % of the horizon to "
+        'NDPG\'s default (`behaviour_std="adaptive"`: σ_β annealed 0.4 → 0.1 but never below half the distance '
+        "the critic sees to its maximum, the noise's correlation time annealed from 5 % of the horizon to "
         "white noise) against the best of "
         f"{', '.join(FIXED_STD_VARIANTS)} (white noise), each task with its own best: mean ± 95% CI over seeds; "
         "on the LQRs the gain error (lower is better), elsewhere the final return. The last columns test whether "
