@@ -125,11 +125,6 @@ def final_return(env_id: str, budget: int, kwargs: dict[str, Any], seed: int) ->
     return float(mean_return)
 
 
-def pendulum_return(kwargs: dict[str, Any], seed: int) -> float:
-    """:return: NDPG's mean return over 20 deterministic episodes after 100k steps on Pendulum-v1"""
-    return final_return("Pendulum-v1", 100_000, kwargs, seed)
-
-
 def _mean_and_ci(values: list[float]) -> str:
     array = np.asarray(values)
     return f"{array.mean():.3f} ± {1.96 * array.std(ddof=1) / np.sqrt(len(array)):.3f}"
@@ -179,7 +174,8 @@ def print_pendulum_returns(pool: concurrent.futures.Executor, seeds: range) -> N
         ({**ANNEAL, **CONSTANT_RADIUS}, "anneal, no decay"),
     )
     for kwargs, label in variants:
-        returns = list(pool.map(pendulum_return, [kwargs] * len(seeds), seeds))
+        n = len(seeds)
+        returns = list(pool.map(final_return, ["Pendulum-v1"] * n, [100_000] * n, [kwargs] * n, seeds))
         print(f"{label:<18} {_mean_and_ci(returns)}  " + " ".join(f"{r:.1f}" for r in returns))
 
 

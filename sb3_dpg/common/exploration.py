@@ -37,14 +37,12 @@ from __future__ import annotations
 import math
 from abc import ABC, abstractmethod
 from collections.abc import Callable
-from typing import TYPE_CHECKING, Any, ClassVar
+from typing import Any, ClassVar
 
 import numpy as np
 
 from sb3_dpg.common.noise import BlockNormalNoise
-
-if TYPE_CHECKING:
-    from sb3_dpg.common.step_rules import DirectionEstimate
+from sb3_dpg.common.step_rules import DirectionEstimate, _check_positive
 
 EXPLORATION_RULES: dict[str, type[Exploration]] = {}
 
@@ -362,8 +360,7 @@ class AdaptiveExploration(AnnealedExploration):
         anneal_correlation: bool = True,
     ) -> None:
         super().__init__(initial, final, fraction, correlation, correlation_time, anneal_correlation)
-        if not (isinstance(scale, (int, float, np.floating, np.integer)) and math.isfinite(scale) and scale > 0):
-            raise ValueError(f"scale must be a finite number > 0, got {scale!r}")
+        _check_positive("scale", scale)
         if not (isinstance(memory, (int, float, np.floating, np.integer)) and math.isfinite(memory) and memory >= 1):
             raise ValueError(f"memory must be a finite number >= 1 (1: the last trial's distance alone), got {memory!r}")
         if self.initial <= 0.0:
@@ -388,7 +385,7 @@ class AdaptiveExploration(AnnealedExploration):
         if curvature is not None and curvature < 0.0 and weights is not None and geometry is not None:
             start = np.clip(geometry.mean, -1.0, 1.0)
             target = np.clip(geometry.mean + geometry.action_change(weights) / -curvature, -1.0, 1.0)
-            distance = math.sqrt(float(np.mean(np.sum((target - start) ** 2, axis=1))))
+            distance = geometry.rms(target - start)
             if not math.isfinite(distance):
                 return  # a diverged fit says nothing about the distance
         self.log_distance += (math.log(min(max(distance, lowest), highest)) - self.log_distance) / self.memory

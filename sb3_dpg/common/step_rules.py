@@ -46,10 +46,14 @@ class ActionGeometry:
         """
         return self.phi @ delta.reshape(self.mean.shape[1], self.phi.shape[1]).T
 
+    @staticmethod
+    def rms(change: np.ndarray) -> float:
+        """:return: the root-mean-square over the trial's states of a change of the mean action ``(T, m)``"""
+        return math.sqrt(float(np.mean(np.sum(change * change, axis=1))))
+
     def rms_change(self, delta: np.ndarray) -> float:
         """:return: ``√(Δθᵀ M̂ Δθ)``, the root-mean-square change of the mean action"""
-        change = self.action_change(delta)
-        return math.sqrt(float(np.mean(np.sum(change * change, axis=1))))
+        return self.rms(self.action_change(delta))
 
     def fit_change(self, change: np.ndarray, ridge: float = 1e-3) -> np.ndarray:
         """
@@ -600,7 +604,7 @@ class TrustRegionStep(StepRule):
             raise ValueError("The trust-region step needs the trial's features: the estimate carries no ActionGeometry")
         direction = estimate.direction
         change = geometry.action_change(direction)
-        rms = math.sqrt(float(np.mean(np.sum(change * change, axis=1))))
+        rms = geometry.rms(change)
         self.last_radius = length = self.current_radius()
         if not (math.isfinite(rms) and rms > self.min_change):
             return StepUpdate(np.zeros_like(direction), 0.0, estimate, True)
