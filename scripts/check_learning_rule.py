@@ -10,13 +10,15 @@ The evidence behind the pieces of the shared learning rule, printed as tables.
    (200 episodes per seed) of ``NDPG(env)`` and ``DPG(env)`` with their defaults, of NDPG without the
    trust region's averaging, of NDPG with the averaging but σ annealed until the end of the run, and of
    NDPG with the anneal alone (``behaviour_std="anneal"``).
-3. **The LQR family** (``LQR1D-v0``, ``LQR2D-v0`` at 15k steps, ``LQR4D-v0`` at 15k and 20k): the
+3. **The LQR family** (``LQR1D-v0``, ``LQR2D-v0`` at 15k steps, ``LQR4D-v0`` at 15k and 20k, the random
+   ``LQR-v0`` at 15k): the
    relative gain error of NDPG with its defaults and without the averaging, against the Riccati gain
    at γ = 0.99.
 4. **Pendulum-v1** (the benchmark's 13 × 13 angle RBF features, 100k steps): NDPG's mean return over
-   20 deterministic episodes with its defaults and with a constant trust radius (``decay_trials=None``),
-   each with the default exploration and with the anneal alone (``behaviour_std="anneal"``, the default
-   before ``"adaptive"``).
+   20 deterministic episodes, and over the next 200 (one Pendulum episode's return depends much on its
+   start state, so 20 episodes of one policy scatter by tens), with its defaults and with a constant
+   trust radius (``decay_trials=None``), each with the default exploration and with the anneal alone
+   (``behaviour_std="anneal"``, the default before ``"adaptive"``).
 5. **The adaptive exploration** (``behaviour_std="adaptive"``, the default) against the anneal alone
    and against a fixed white σ = 0.4: NDPG on Swimmer-v5 (50k steps, 10 seeds; the benchmark's linear features) and
    on MountainCarContinuous-v0 (50k steps, 8 seeds; 5 RBF centres per dimension), the mean return over
@@ -54,7 +56,14 @@ EXPLORATION_VARIANTS = (
     (ANNEAL, "anneal"),
     ({"behaviour_std": 0.4}, "fixed σ = 0.4, white"),
 )
-LQR_BUDGETS = (("LQR1D-v0", 15_000), ("LQR2D-v0", 15_000), ("LQR4D-v0", 15_000), ("LQR4D-v0", 20_000))
+#: ``LQR-v0`` is the generic family's default draw (3 states, 2 actions, random A and B): a task none was tuned on.
+LQR_BUDGETS = (
+    ("LQR1D-v0", 15_000),
+    ("LQR2D-v0", 15_000),
+    ("LQR4D-v0", 15_000),
+    ("LQR4D-v0", 20_000),
+    ("LQR-v0", 15_000),
+)
 
 
 def true_action_gradient(gamma: float) -> np.ndarray:
@@ -110,8 +119,11 @@ def lqr_gain_error(env_id: str, budget: int, kwargs: dict[str, Any], seed: int) 
     return relative_gain_error(gain_of(model), optimal_gain(gym.make(env_id).unwrapped, control.LQR_GAMMA).gain)
 
 
-def final_return(env_id: str, budget: int, kwargs: dict[str, Any], seed: int) -> float:
-    """:return: NDPG's mean return over 20 deterministic episodes after ``budget`` steps, the benchmark's features"""
+def final_returns(env_id: str, budget: int, kwargs: dict[str, Any], seed: int, more_episodes: int = 0) -> list[float]:
+    """
+    :return: NDPG's mean return over 20 deterministic episodes after ``budget`` steps (the benchmark's
+        features), and with ``more_episodes`` the mean over that many further episodes of the same policy
+    """
     import gymnasium as gym
     from stable_baselines3.common.evaluation import evaluate_policy
     from stable_baselines3.common.monitor import Monitor
@@ -121,8 +133,15 @@ def final_return(env_id: str, budget: int, kwargs: dict[str, Any], seed: int) ->
     model = NDPG(env_id, seed=seed, policy_kwargs=control.TASKS[env_id].policy_kwargs, **kwargs).learn(budget)
     env = Monitor(gym.make(env_id))
     env.reset(seed=10_000 + seed)
-    mean_return, _ = evaluate_policy(model, env, n_eval_episodes=20, deterministic=True)
-    return float(mean_return)
+    means = [float(evaluate_policy(model, env, n_eval_episodes=20, deterministic=True)[0])]
+    if more_episodes:
+        means.append(float(evaluate_policy(model, env, n_eval_episodes=more_episodes, deterministic=True)[0]))
+    return means
+
+
+def final_return(env_id: str, budget: int, kwargs: dict[str, Any], seed: int) -> float:
+    """:return: NDPG's mean return over 20 deterministic episodes after ``budget`` steps, the benchmark's features"""
+    return final_returns(env_id, budget, kwargs, seed)[0]
 
 
 def _mean_and_ci(values: list[float]) -> str:
@@ -166,7 +185,10 @@ def print_lqr_gain_errors(pool: concurrent.futures.Executor, seeds: range) -> No
 
 
 def print_pendulum_returns(pool: concurrent.futures.Executor, seeds: range) -> None:
-    print(f"4. Pendulum-v1, 100k steps, NDPG, seeds {seeds.start}-{seeds.stop - 1}: mean return of 20 deterministic episodes")
+    print(
+        f"4. Pendulum-v1, 100k steps, NDPG, seeds {seeds.start}-{seeds.stop - 1}: mean return of 20 deterministic "
+        "episodes, and of the next 200 (the policy's expected return, without the 20 episodes' luck of the start states)"
+    )
     variants = (
         ({}, "defaults"),
         (CONSTANT_RADIUS, "decay_trials=None"),
@@ -175,8 +197,10 @@ def print_pendulum_returns(pool: concurrent.futures.Executor, seeds: range) -> N
     )
     for kwargs, label in variants:
         n = len(seeds)
-        returns = list(pool.map(final_return, ["Pendulum-v1"] * n, [100_000] * n, [kwargs] * n, seeds))
-        print(f"{label:<18} {_mean_and_ci(returns)}  " + " ".join(f"{r:.1f}" for r in returns))
+        results = list(pool.map(final_returns, ["Pendulum-v1"] * n, [100_000] * n, [kwargs] * n, seeds, [200] * n))
+        twenty, more = [r[0] for r in results], [r[1] for r in results]
+        print(f"{label:<18} 20 episodes {_mean_and_ci(twenty)}  " + " ".join(f"{r:.1f}" for r in twenty))
+        print(f"{'':<18} 200 more   {_mean_and_ci(more)}  " + " ".join(f"{r:.1f}" for r in more))
 
 
 def print_exploration_returns(pool: concurrent.futures.Executor) -> None:

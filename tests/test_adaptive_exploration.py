@@ -16,10 +16,14 @@ from sb3_dpg.common.step_rules import ActionGeometry, DirectionEstimate
 
 
 def estimate(mean: np.ndarray, gradient: np.ndarray, curvature: float | None) -> DirectionEstimate:
-    """A critic's estimate on states with one feature each (``φ = 1``): ``∇_aQ(s) = w`` at every state."""
+    """
+    A critic's estimate on states with one feature each (``φ = 1``): ``∇_aQ(s) = w`` at every state and
+    ``Q`` of curvature ``h`` along each action, so its maximiser is ``w/|h|`` away where ``h < 0``.
+    """
     phi = np.ones((len(mean), 1))
     weights = np.asarray(gradient, dtype=float).reshape(-1)
-    return DirectionEstimate(weights, weights, ActionGeometry(phi, np.asarray(mean, dtype=float)), weights, curvature)
+    newton_step = weights / -curvature if curvature is not None and curvature < 0 else None
+    return DirectionEstimate(weights, weights, ActionGeometry(phi, np.asarray(mean, dtype=float)), newton_step)
 
 
 def planned(rule: AdaptiveExploration, trials: int = 100) -> AdaptiveExploration:

@@ -51,7 +51,9 @@ def test_the_thesis_decay_rule_is_not_scale_free() -> None:
 
 
 def _estimate(phi: np.ndarray, mean: np.ndarray, direction: np.ndarray, curvature: float | None = None) -> DirectionEstimate:
-    return DirectionEstimate(direction, direction, ActionGeometry(phi, mean), direction, curvature)
+    """The natural direction ``w`` of a critic whose ``Q`` has curvature ``h`` along each action (Newton step ``w/|h|``)."""
+    newton_step = direction / -curvature if curvature is not None and curvature < 0 else None
+    return DirectionEstimate(direction, direction, ActionGeometry(phi, mean), newton_step)
 
 
 def test_trust_region_step_moves_the_mean_action_by_the_radius() -> None:
@@ -382,4 +384,108 @@ def test_the_critics_action_model_does_not_shrink_with_the_exploration_noise(sig
     psi = policy.value_map(observations)
     fit, _ = policy.fit_critic_deferred(phi, psi, np.zeros_like(psi), rewards, actions, mean, sigma)
     np.testing.assert_allclose(fit.compatible_weights, true_w, rtol=1e-2)
-    assert fit.curvature == pytest.approx(true_h, rel=1e-2)
+    assert fit.curvature.shape == (1, 1) and fit.curvature[0, 0] == pytest.approx(true_h, rel=1e-2)
+
+
+# ------------------------------------------------------------------ the critic's Hessian and its Newton step
+
+#: ``∇_aQ = Wφ(s)`` and the Hessian ``H`` (anisotropic, with a cross term) of a one-step task with two actions.
+TRUE_W = np.array([[0.5, -1.0, 0.3], [0.2, 0.4, -0.6]])
+TRUE_H = np.array([[-4.0, 1.0], [1.0, -1.5]])
+
+
+def _two_action_fit(policy_class: type, sigma: float = 0.3, **policy_kwargs):
+    """
+    :return: the policy and its critic's fit on ``Q = 2 + oᵀWφ + ½oᵀHo``, ``o = a - μ`` (no next state; the
+        critic's small ridge is all that separates the fit from the truth)
+    """
+    policy = policy_class(
+        gym.spaces.Box(-1.0, 1.0, (2,)),
+        gym.spaces.Box(-1.0, 1.0, (2,)),
+        features="linear",
+        gamma=0.0,
+        critic_curvature=True,
+        critic_forgetting=0.0,
+        critic_reward_centering=True,
+        **policy_kwargs,
+    )
+    rng = np.random.default_rng(0)
+    observations = rng.uniform(-1, 1, (600, 2))
+    phi = policy.feature_map(observations)
+    mean = policy.mean_actions(phi)
+    actions = mean + sigma * rng.standard_normal((600, 2))
+    offsets = actions - mean
+    rewards = 2.0 + np.sum(offsets * (phi @ TRUE_W.T), axis=1) + 0.5 * np.einsum("ti,ij,tj->t", offsets, TRUE_H, offsets)
+    psi = policy.value_map(observations)
+    fit, _ = policy.fit_critic_deferred(phi, psi, np.zeros_like(psi), rewards, actions, mean, sigma)
+    return policy, fit
+
+
+def test_the_critic_estimates_the_hessian_of_q_in_the_actions() -> None:
+    from sb3_dpg.dpg.policies import LinearDeterministicPolicy
+
+    policy, fit = _two_action_fit(LinearDeterministicPolicy)
+    assert policy.n_curvature_features == 3 and policy.critic.n_compatible == policy.n_params + 3
+    np.testing.assert_allclose(fit.curvature, TRUE_H, rtol=1e-3, atol=1e-6)
+    np.testing.assert_allclose(fit.compatible_weights, TRUE_W.ravel(), rtol=1e-3, atol=1e-6)
+    # The Newton step puts the mean action at the model's maximiser, -H⁻¹Wφ(s) away, at every state.
+    np.testing.assert_allclose(policy.newton_step(fit), np.linalg.solve(-TRUE_H, TRUE_W).ravel(), rtol=1e-3, atol=1e-6)
+
+
+def test_the_gaussian_policys_newton_step_reads_its_score_features_in_action_units() -> None:
+    # SPG's compatible features are the score (a - μ)/σ² ⊗ φ: its weights are σ² W, and the step must undo that.
+    from sb3_dpg.spg.policies import LinearGaussianPolicy
+
+    policy, fit = _two_action_fit(LinearGaussianPolicy, sigma=0.3, std=0.3)
+    np.testing.assert_allclose(fit.compatible_weights, 0.3**2 * TRUE_W.ravel(), rtol=1e-3, atol=1e-6)
+    np.testing.assert_allclose(policy.newton_step(fit), np.linalg.solve(-TRUE_H, TRUE_W).ravel(), rtol=1e-3, atol=1e-6)
+
+
+def test_no_newton_step_where_the_critic_is_not_concave() -> None:
+    from sb3_dpg.common.lstd import CriticFit
+    from sb3_dpg.dpg.policies import LinearDeterministicPolicy
+
+    policy, fit = _two_action_fit(LinearDeterministicPolicy)
+    saddle = CriticFit(fit.compatible_weights, fit.value_weights, 1.0, False, np.diag([-1.0, 0.5]))
+    assert policy.newton_step(saddle) is None
+    assert policy.newton_step(CriticFit(fit.compatible_weights, fit.value_weights, 1.0, False)) is None
+
+
+def test_with_one_action_the_curvature_feature_is_half_the_squared_offset_bitwise() -> None:
+    from sb3_dpg.dpg.policies import LinearDeterministicPolicy
+
+    policy = LinearDeterministicPolicy(gym.spaces.Box(-1.0, 1.0, (2,)), gym.spaces.Box(-1.0, 1.0, (1,)), critic_curvature=True)
+    offsets = np.random.default_rng(0).standard_normal((50, 1))
+    np.testing.assert_array_equal(policy.curvature_features(offsets), 0.5 * np.sum(offsets * offsets, axis=1, keepdims=True))
+
+
+def test_inside_the_trust_region_the_step_is_the_newton_step_itself() -> None:
+    # With an anisotropic H the maximiser is not along w: the rule takes -ηH⁻¹W, not w scaled to its length.
+    phi = np.ones((20, 1))
+    weights = np.array([0.02, 0.01])
+    newton_step = np.linalg.solve(-TRUE_H, weights.reshape(2, 1)).ravel()
+    rule = TrustRegionStep(radius=0.1, newton=0.5, action_bound=None, warmup_trials=None)
+    estimate = DirectionEstimate(weights, weights, ActionGeometry(phi, np.zeros((20, 2))), newton_step)
+    update = rule.step(np.zeros(2), lambda theta: estimate)
+    np.testing.assert_allclose(update.delta, 0.5 * newton_step)
+    assert not np.allclose(update.delta / np.linalg.norm(update.delta), weights / np.linalg.norm(weights))
+
+
+def test_a_model_saved_with_one_curvature_feature_for_two_actions_still_loads(tmp_path) -> None:
+    # Files written before the Hessian had m(m+1)/2 features hold a critic with one, ½‖a - μ‖².
+    model = NDPG("LQR2D-v0", policy_kwargs=dict(features="linear", features_kwargs=dict(bias=False)), seed=0)
+    policy = model.policy
+    policy.critic_curvature = "isotropic"
+    critic = policy.critic
+    policy.critic = policy._make_critic(
+        critic.gamma, critic.ridge, critic.forgetting, critic.recursive, critic.reward_centering
+    )
+    policy._register_critic_buffers()
+    model.learn(300)
+    model.save(tmp_path / "isotropic")
+    loaded = NDPG.load(tmp_path / "isotropic", env=gym.make("LQR2D-v0"))
+    assert loaded.policy.critic_curvature == "isotropic" and loaded.policy.critic.n_compatible == policy.n_params + 1
+    np.testing.assert_array_equal(loaded.policy.theta, model.policy.theta)
+    np.testing.assert_array_equal(loaded.policy.critic.weights, model.policy.critic.weights)
+    loaded.learn(300, reset_num_timesteps=False)
+    assert np.isfinite(loaded.policy.theta).all() and not np.array_equal(loaded.policy.theta, model.policy.theta)

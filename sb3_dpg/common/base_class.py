@@ -645,11 +645,11 @@ class LinearPolicyGradient(BaseAlgorithm):
             )
             fits.append(fit)
             geometry = ActionGeometry(batch.phi, policy.mean_actions(batch.phi, theta))
-            weights = fit.compatible_weights
+            newton_step = policy.newton_step(fit)
             if natural:
-                return DirectionEstimate(gradient, weights, geometry, weights, fit.curvature)
+                return DirectionEstimate(gradient, fit.compatible_weights, geometry, newton_step)
             vanilla = gradient()
-            return DirectionEstimate(vanilla, vanilla, geometry, weights, fit.curvature)
+            return DirectionEstimate(vanilla, vanilla, geometry, newton_step)
 
         theta = policy.theta  # updated in place: the policy's parameter array
         update = self.step_rule.step(theta.copy(), estimate_at)

@@ -304,16 +304,17 @@ class AdaptiveExploration(AnnealedExploration):
     ``σ_t`` as wide as the distance the critic sees to its maximum, and never narrower than the anneal
     of :class:`AnnealedExploration` (whose schedule, correlation included, it keeps).
 
-    After each trial the critic's quadratic model of ``Q`` along the actions -- the compatible weights
-    ``w``, so ``∇_aQ(s) = Wᵀφ(s)``, and the curvature ``h`` of the feature ``½‖a - μ‖²`` (see
+    After each trial the critic's quadratic model of ``Q`` along the actions -- the compatible weights,
+    so ``∇_aQ(s) = Wφ(s)``, and the Hessian ``H`` of its curvature features (see
     :class:`~sb3_dpg.common.step_rules.TrustRegionStep`'s ``newton``) -- puts the greedy action at
-    ``μ(s) + ∇_aQ(s)/|h|`` where ``h < 0``. Within the action box the mean action is then
+    ``μ(s) + Δ(s)``, ``Δ(s) = -H⁻¹∇_aQ(s)``, where ``H`` is negative definite. Within the action box the
+    mean action is then
 
-        ``d = √(mean_s ‖clip(μ(s) + ∇_aQ(s)/|h|) - clip(μ(s))‖²)``
+        ``d = √(mean_s ‖clip(μ(s) + Δ(s)) - clip(μ(s))‖²)``
 
     away from it (half-widths of the box; a state whose mean is at the edge with the maximum beyond has
     no distance left). ``d̄_t`` is the running geometric mean of ``d`` over about ``memory`` trials, with
-    ``d`` clipped to ``[initial/20, initial]/scale`` (a concave-free fit, ``h >= 0``, counts as the upper
+    ``d`` clipped to ``[initial/20, initial]/scale`` (a fit that is not concave counts as the upper
     end), and
 
         ``σ_t = max(σ_anneal(t), min(scale · d̄_t, initial))``.
@@ -326,7 +327,7 @@ class AdaptiveExploration(AnnealedExploration):
     swimming gait that is still improving), ``σ`` stays wide, and the critic keeps the larger samples of
     the action's effect that narrow noise would drown.
 
-    The rule reads the critic's curvature, so the policy's critic gets the curvature feature whatever
+    The rule reads the critic's Hessian, so the policy's critic gets the curvature features whatever
     the step rule.
 
     :param initial: ``σ_1``, and the widest ``σ``
@@ -381,10 +382,10 @@ class AdaptiveExploration(AnnealedExploration):
     def observe(self, estimate: DirectionEstimate) -> None:
         lowest, highest = self.initial / (20.0 * self.scale), self.initial / self.scale
         distance = highest
-        curvature, weights, geometry = estimate.curvature, estimate.compatible_weights, estimate.geometry
-        if curvature is not None and curvature < 0.0 and weights is not None and geometry is not None:
+        newton_step, geometry = estimate.newton_step, estimate.geometry
+        if newton_step is not None and geometry is not None:
             start = np.clip(geometry.mean, -1.0, 1.0)
-            target = np.clip(geometry.mean + geometry.action_change(weights) / -curvature, -1.0, 1.0)
+            target = np.clip(geometry.mean + geometry.action_change(newton_step), -1.0, 1.0)
             distance = geometry.rms(target - start)
             if not math.isfinite(distance):
                 return  # a diverged fit says nothing about the distance

@@ -18,15 +18,15 @@ class CriticFit:
     :param value_weights: ``v``, the weights of the baseline features ``ψ(s)``
     :param condition_number: 1-norm condition number estimate of the regularised system
     :param fallback: whether the solve fell back to least squares
-    :param curvature: the weight of the curvature feature ``½‖a - μ(s)‖²`` when the policy's critic has
-        one: the mean second derivative of ``Q`` along each action (negative where ``Q`` is concave)
+    :param curvature: ``H``, the critic's estimate of the Hessian of ``Q`` in the actions, ``(m, m)``,
+        when the policy's critic has the curvature features (negative definite where ``Q`` is concave)
     """
 
     compatible_weights: np.ndarray
     value_weights: np.ndarray
     condition_number: float
     fallback: bool
-    curvature: float | None = None
+    curvature: np.ndarray | None = None
 
 
 class LSTDQCritic:

@@ -59,9 +59,11 @@ class LinearPolicy(BasePolicy):
     :param critic_ridge: ridge term ``λ`` of LSTD-Q
     :param critic_forgetting: forgetting factor ``κ`` for statistics kept across trials
     :param critic_recursive: Sherman-Morrison updates instead of one solve per trial
-    :param critic_curvature: give the critic one more action feature, ``½‖a - μ_θ(s)‖²``, whose weight
-        estimates the curvature of ``Q`` along the actions (read by the trust-region step's Newton
-        length and by adaptive exploration)
+    :param critic_curvature: give the critic the action features of a quadratic form,
+        ``½(a - μ_θ(s))ᵀH(a - μ_θ(s))``, one per pair of action coordinates (``m(m+1)/2``), whose weights
+        estimate the Hessian ``H`` of ``Q`` in the actions, and so the critic's maximiser (read by the
+        trust-region step's Newton step and by adaptive exploration). ``"isotropic"`` keeps one feature,
+        ``½‖a - μ_θ(s)‖²`` (``H = hI``), as models saved by sb3-dpg 0.x before the matrix did
     :param critic_reward_centering: fit the critic to centred rewards (see
         :class:`~sb3_dpg.common.lstd.LSTDQCritic`)
     :param seed: seed for random centres and the initial θ
@@ -81,7 +83,7 @@ class LinearPolicy(BasePolicy):
         critic_ridge: float = 0.03,
         critic_forgetting: float = 0.9,
         critic_recursive: bool = False,
-        critic_curvature: bool = False,
+        critic_curvature: bool | str = False,
         critic_reward_centering: bool = False,
         seed: int | None = None,
     ) -> None:
@@ -115,16 +117,10 @@ class LinearPolicy(BasePolicy):
             and np.array_equal(self.action_centre + self.action_half_width, high)
         )
         self.theta = rng.uniform(-init_scale, init_scale, size=self.n_params) if init_scale > 0 else np.zeros(self.n_params)
-        self.critic_curvature = bool(critic_curvature)
-        self.critic = LSTDQCritic(
-            self.n_params + int(self.critic_curvature),
-            self.value_map.n_features,
-            gamma=gamma,
-            ridge=critic_ridge,
-            forgetting=critic_forgetting,
-            recursive=critic_recursive,
-            reward_centering=critic_reward_centering,
-        )
+        if critic_curvature not in (False, True, "isotropic"):
+            raise ValueError(f"critic_curvature must be True, False or 'isotropic', got {critic_curvature!r}")
+        self.critic_curvature: bool | str = critic_curvature if critic_curvature == "isotropic" else bool(critic_curvature)
+        self.critic = self._make_critic(gamma, critic_ridge, critic_forgetting, critic_recursive, critic_reward_centering)
         self._constructor_kwargs = dict(
             features=features,
             features_kwargs=features_kwargs,
@@ -145,8 +141,38 @@ class LinearPolicy(BasePolicy):
         if not (self._value_extends_policy or self.value_map is self.feature_map):
             for name, array in self.value_map.arrays().items():
                 self._register_numpy_buffer(f"value_features_{name}", array)
+        self._register_critic_buffers()
+
+    def _make_critic(
+        self, gamma: float, ridge: float, forgetting: float, recursive: bool, reward_centering: bool
+    ) -> LSTDQCritic:
+        """:return: a new LSTD-Q critic on the compatible and curvature features and the baseline features"""
+        return LSTDQCritic(
+            self.n_params + self.n_curvature_features,
+            self.value_map.n_features,
+            gamma=gamma,
+            ridge=ridge,
+            forgetting=forgetting,
+            recursive=recursive,
+            reward_centering=reward_centering,
+        )
+
+    def _register_critic_buffers(self) -> None:
         for name, array in self.critic.arrays().items():
             self._register_numpy_buffer(f"critic_{name}", array)
+
+    def load_state_dict(self, state_dict: Any, strict: bool = True, assign: bool = False) -> Any:
+        # A file saved before the curvature features were a matrix has one, ½‖a - μ‖²; with one action the two agree.
+        saved = state_dict.get("critic_weights")
+        isotropic_size = self.n_params + 1 + self.value_map.n_features
+        if self.critic_curvature is True and self.action_dim > 1 and saved is not None and len(saved) == isotropic_size:
+            self.critic_curvature = self._constructor_kwargs["critic_curvature"] = "isotropic"
+            critic = self.critic
+            self.critic = self._make_critic(
+                critic.gamma, critic.ridge, critic.forgetting, critic.recursive, critic.reward_centering
+            )
+            self._register_critic_buffers()
+        return super().load_state_dict(state_dict, strict, assign)
 
     def _register_numpy_buffer(self, name: str, array: np.ndarray) -> None:
         # th.from_numpy shares memory: in-place numpy updates are what state_dict() saves, and
@@ -159,6 +185,60 @@ class LinearPolicy(BasePolicy):
         return data
 
     # ------------------------------------------------------------------ features and actions
+
+    @property
+    def n_curvature_features(self) -> int:
+        """:return: the number of the critic's curvature features (see ``critic_curvature``)"""
+        if self.critic_curvature is False:
+            return 0
+        return 1 if self.critic_curvature == "isotropic" else self.action_dim * (self.action_dim + 1) // 2
+
+    def curvature_features(self, offsets: np.ndarray) -> np.ndarray:
+        """
+        :param offsets: ``a - μ_θ(s)`` of a batch, ``(T, m)``
+        :return: the critic's curvature features, whose weights ``h`` make ``½ offsetᵀ H offset``:
+            ``½ o_i²`` for the diagonal of ``H`` and ``o_i o_j`` (``i < j``) for the rest, ``(T, m(m+1)/2)``
+            (one column, ``½‖o‖²``, for ``critic_curvature="isotropic"``)
+        """
+        if self.critic_curvature == "isotropic":
+            return 0.5 * np.sum(offsets * offsets, axis=1, keepdims=True)
+        rows, columns = np.triu_indices(self.action_dim)
+        products = offsets[:, rows] * offsets[:, columns]
+        products[:, rows == columns] *= 0.5
+        return products
+
+    def curvature_matrix(self, weights: np.ndarray) -> np.ndarray:
+        """:return: ``H``, ``(m, m)``, from the weights of :meth:`curvature_features`"""
+        if self.critic_curvature == "isotropic":
+            return float(weights[0]) * np.eye(self.action_dim)
+        hessian = np.zeros((self.action_dim, self.action_dim))
+        hessian[np.triu_indices(self.action_dim)] = weights
+        return hessian + np.triu(hessian, 1).T
+
+    def action_gradient_weights(self, compatible_weights: np.ndarray) -> np.ndarray:
+        """
+        :param compatible_weights: the critic's ``w``
+        :return: ``W`` with ``∇_a Q(s, a)|_{a = μ_θ(s)} = W φ(s)``, ``(m, n_features)``: ``w`` itself for the
+            deterministic policy's compatible features ``(a - μ) ⊗ φ``
+        """
+        return compatible_weights.reshape(self.action_dim, self.n_features)
+
+    def newton_step(self, fit: CriticFit) -> np.ndarray | None:
+        """
+        The step of θ to the maximiser of the critic's model of ``Q`` along the actions.
+
+        At every state the model is ``Q(s, μ + Δ) = Q(s, μ) + (Wφ)ᵀΔ + ½ΔᵀHΔ``; where ``H`` is negative
+        definite its maximiser is ``Δ(s) = -H⁻¹Wφ(s)``, linear in ``φ``: the step ``ΔΘ = -H⁻¹W`` of the
+        linear policy reaches it at every state at once. It is the Newton step of the expected ``Q``
+        in θ, whose Hessian is ``H ⊗ ΦᵀΦ/T`` and gradient ``(I ⊗ ΦᵀΦ/T) vec(W)`` (Nocedal & Wright 2006,
+        ch. 2), the same for the vanilla and the natural direction.
+
+        :param fit: a critic fit with the curvature
+        :return: ``Δθ``, or ``None`` where the critic has no curvature or ``H`` is not negative definite
+        """
+        if fit.curvature is None or not np.all(np.linalg.eigvalsh(fit.curvature) < 0.0):
+            return None
+        return np.linalg.solve(-fit.curvature, self.action_gradient_weights(fit.compatible_weights)).ravel()
 
     @property
     def weight_matrix(self) -> np.ndarray:
@@ -350,19 +430,19 @@ class LinearPolicy(BasePolicy):
         if not self.critic_curvature:
             fit = self.critic.fit(compatible, psi, next_psi, rewards, rho)
             return fit, lambda: self.gradient(phi, compatible, fit.compatible_weights, rho)
-        # ½‖a - μ‖² is zero under the target policy at s', like the compatible features: it joins their block.
+        # ½(a - μ)ᵀH(a - μ) is zero under the target policy at s', like the compatible features: it joins their block.
         offset = actions - mean
-        curvature_feature = 0.5 * np.sum(offset * offset, axis=1, keepdims=True)
+        curvature_features = self.curvature_features(offset)
         # The action features enter the fit in units of the offsets' RMS (about the behaviour σ), and their
         # weights are converted back: the same model of Q, but the ridge weighs the same whatever σ is. In
         # absolute units the features shrink with σ, and as σ anneals the ridge ends up holding the curvature.
         unit = math.sqrt(float(np.mean(offset * offset))) or 1.0
         joint = self.critic.fit(
-            np.concatenate([compatible / unit, curvature_feature / unit**2], axis=1), psi, next_psi, rewards, rho
+            np.concatenate([compatible / unit, curvature_features / unit**2], axis=1), psi, next_psi, rewards, rho
         )
         fit = dataclasses.replace(
             joint,
             compatible_weights=joint.compatible_weights[: self.n_params] / unit,
-            curvature=float(joint.compatible_weights[self.n_params]) / unit**2,
+            curvature=self.curvature_matrix(joint.compatible_weights[self.n_params :] / unit**2),
         )
         return fit, lambda: self.gradient(phi, compatible, fit.compatible_weights, rho)

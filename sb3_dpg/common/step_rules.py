@@ -10,6 +10,7 @@ estimates ``(g, d)`` at any parameter vector, so Nesterov can look ahead on the 
 from __future__ import annotations
 
 import copy
+import dataclasses
 import math
 from abc import ABC, abstractmethod
 from collections.abc import Callable
@@ -79,25 +80,24 @@ class DirectionEstimate:
     :param direction: the update direction ``d`` (``g`` for vanilla, ``w`` for natural)
     :param geometry: how parameter steps move the mean action on the trial's states (read by the
         trust-region rule); ``None`` where the caller has no batch
-    :param compatible_weights: the critic's ``w`` (``∇_a Q(s, a) = Wᵀφ(s)`` at ``a = μ_θ(s)``)
-    :param curvature: the critic's estimate of ``∂²Q/∂a²`` along the actions, when it has one
+    :param newton_step: the step of θ to the maximiser of the critic's quadratic model of ``Q`` along
+        the actions (see :meth:`~sb3_dpg.common.policies.LinearPolicy.newton_step`), or ``None``
+        where the critic has no curvature estimate or its model is not concave
     """
 
-    __slots__ = ("_gradient", "compatible_weights", "curvature", "direction", "geometry")
+    __slots__ = ("_gradient", "direction", "geometry", "newton_step")
 
     def __init__(
         self,
         gradient: np.ndarray | Callable[[], np.ndarray],
         direction: np.ndarray,
         geometry: ActionGeometry | None = None,
-        compatible_weights: np.ndarray | None = None,
-        curvature: float | None = None,
+        newton_step: np.ndarray | None = None,
     ) -> None:
         self._gradient = gradient
         self.direction = direction
         self.geometry = geometry
-        self.compatible_weights = compatible_weights
-        self.curvature = curvature
+        self.newton_step = newton_step
 
     @property
     def gradient(self) -> np.ndarray:
@@ -474,10 +474,15 @@ class TrustRegionStep(StepRule):
     measured in actions: for the natural DPG direction ``dᵀM̂d = gᵀw``, and for a Gaussian policy of
     fixed ``σ_π`` the mean KL divergence of the step is ``ε_t² / (2σ_π²)``.
 
-    The length is the shorter of the radius and a fraction of the Newton step (``newton``): where the
-    critic's quadratic model of ``Q`` along the actions is concave, its maximiser is ``‖∇_aQ‖/|h|``
-    away, so the steps shrink as the policy nears a maximum and the iterates settle without a schedule
-    to tune. The radius also decays, ``ε_t = radius / √(1 + (t-1)/decay_trials)``.
+    Where the critic's quadratic model of ``Q`` along the actions is concave (its Hessian ``H`` negative
+    definite), its maximiser is the Newton step ``ΔΘ = -H⁻¹W`` away (see
+    :meth:`~sb3_dpg.common.policies.LinearPolicy.newton_step`). Where a fraction ``η`` of it (``newton``)
+    moves the mean action by less than the radius, the rule takes that step, as a trust-region Newton
+    method does (Nocedal & Wright 2006, ch. 4); otherwise it moves along ``d`` by the radius. The steps
+    so shrink as the policy nears a maximum, and the iterates settle without a schedule to tune. Inside
+    the region the step is the same for the vanilla and the natural direction: the Newton step of
+    ``E[Q]`` in θ is ``-(H ⊗ ΦᵀΦ/T)⁻¹ (I ⊗ ΦᵀΦ/T) vec(W)``. The radius also decays,
+    ``ε_t = radius / √(1 + (t-1)/decay_trials)``.
 
     With ``action_bound`` (default 1, the edge of the action box), the wanted change is projected:
     the new mean is ``clip(μ + Δμ, -bound, bound)`` at every state of the trial: the step is the
@@ -489,19 +494,19 @@ class TrustRegionStep(StepRule):
     :param radius: ``ε_1``, the RMS change of the mean action in the first trial, in half-widths of
         the action box
     :param decay_trials: trials over which the radius falls by ``√2`` (default 50). Where the critic's
-        curvature is rarely concave, the Newton length seldom applies, and at a constant radius the
-        policy keeps moving by ``ε`` a trial along the critic's noisy directions (NDPG on Pendulum-v1 with
-        13 × 13 angle RBF features and σ annealed, ``behaviour_std="anneal"``: -193 ± 27 after 100k steps
-        at a constant radius, -165 ± 23 with the decay, 6 seeds; with the default exploration, which keeps
-        σ wide there, the two are level, -154 ± 20 and -153 ± 23). The radii
+        curvature is rarely concave, the Newton step seldom applies, and at a constant radius the
+        policy keeps moving by ``ε`` a trial along the critic's noisy directions, and some runs wander off
+        (NDPG on Pendulum-v1 with 13 × 13 angle RBF features, 100k steps, 6 seeds: -185 ± 29 with the
+        decay, -369 ± 198 at a constant radius, two seeds below -680). The radii
         still sum to infinity (``Σ ε_t = ∞``, Robbins & Monro 1951), so the policy can travel any
         distance. ``None`` keeps the radius constant
     :param action_bound: the box edge of the projection (``None`` disables it)
-    :param newton: a fraction ``η`` of the Newton step in action space, used where it is shorter than the
-        radius: the critic estimates the curvature ``h = ∂²Q/∂a²`` (a feature ``½‖a - μ‖²``), and where
-        ``h < 0`` the maximiser of the critic's quadratic model lies ``‖∇_aQ‖/|h|`` away, i.e. an RMS change
-        of ``√(wᵀM̂w)/|h|``. The step then shrinks with the gradient, so the iterates settle without a fast
-        radius decay (a trust-region Newton step; Nocedal & Wright 2006, ch. 4). ``None`` disables it.
+    :param newton: a fraction ``η`` of the Newton step, taken where it moves the mean action by less than
+        the radius: the critic estimates the Hessian ``H = ∂²Q/∂a²`` (features ``½(a - μ)ᵀH(a - μ)``), and
+        where ``H`` is negative definite the maximiser of its quadratic model lies ``-H⁻¹∇_aQ(s)`` away at
+        every state. The step then shrinks with the gradient, so the iterates settle without a fast
+        radius decay. With an anisotropic ``H`` the step also turns away from ``d``, toward the
+        maximiser. ``None`` disables it.
     :param min_change: a direction that moves the mean action by less than this per unit step carries
         no information: no step is taken (counted as a guard event)
     :param warmup_trials: the radius grows linearly over the first this many trials, from
@@ -510,7 +515,7 @@ class TrustRegionStep(StepRule):
         for large-batch SGD, Goyal et al. 2017). ``None`` starts at the full radius
     :param averaging_start: from this share ``p₀`` of the planned trials on (``learn()`` plans them),
         the Newton fraction falls as ``η_k = η / (1 + η k)``, where ``k`` counts the trials since then
-        whose step the Newton length set. A Newton step moves θ by ``η_k`` of the way to the critic's
+        whose step the Newton step set. A Newton step moves θ by ``η_k`` of the way to the critic's
         estimated maximiser ``θ̂``, so with ``η_k ≈ 1/k`` θ becomes the running mean of those ``θ̂``:
         stochastic approximation's ``1/k`` step (Robbins & Monro 1951) and iterate averaging (Polyak &
         Juditsky 1992), which take the trial-to-trial noise of the critic's estimates out of the final
@@ -565,7 +570,7 @@ class TrustRegionStep(StepRule):
 
     @property
     def uses_curvature(self) -> bool:  # type: ignore[override]
-        """:return: whether the critic must estimate the curvature (for the Newton length)"""
+        """:return: whether the critic must estimate the Hessian along the actions (for the Newton step)"""
         return self.newton is not None
 
     def __setstate__(self, state: dict[str, Any]) -> None:
@@ -592,7 +597,7 @@ class TrustRegionStep(StepRule):
         return self.t > self.averaging_start * self.total_trials
 
     def current_newton(self) -> float | None:
-        """:return: ``η_t``, the Newton fraction of the current trial (``None`` without the Newton length)"""
+        """:return: ``η_t``, the Newton fraction of the current trial (``None`` without the Newton step)"""
         if self.newton is None:
             return None
         return self.newton / (1.0 + self.newton * self.averaged_trials)
@@ -608,25 +613,31 @@ class TrustRegionStep(StepRule):
         self.last_radius = length = self.current_radius()
         if not (math.isfinite(rms) and rms > self.min_change):
             return StepUpdate(np.zeros_like(direction), 0.0, estimate, True)
-        curvature, weights = estimate.curvature, estimate.compatible_weights
         newton = self.current_newton()
-        if newton is not None and curvature is not None and weights is not None and curvature < 0.0:
-            newton_length = newton * geometry.rms_change(weights) / -curvature
+        if newton is not None and estimate.newton_step is not None:
+            newton_delta = newton * estimate.newton_step
+            newton_change = geometry.action_change(newton_delta)
+            newton_length = geometry.rms(newton_change)
             if newton_length < length:
-                length = newton_length
+                # Inside the trust region: the (damped) Newton step itself, as in a trust-region Newton method.
+                self.last_change = newton_length
                 if self._averaging():
                     self.averaged_trials += 1
+                return self._projected(StepUpdate(newton_delta, newton_length / rms, estimate), geometry, newton_change)
         self.last_change = length
         scale = length / rms
-        delta = scale * direction
-        if self.action_bound is not None:
-            bound = self.action_bound
-            target = geometry.mean + scale * change
-            clipped = np.clip(target, -bound, bound)
-            if not np.array_equal(clipped, target):
-                self.projected += 1
-                delta = delta + geometry.fit_change(clipped - target)
-        return StepUpdate(delta, scale, estimate)
+        return self._projected(StepUpdate(scale * direction, scale, estimate), geometry, scale * change)
+
+    def _projected(self, update: StepUpdate, geometry: ActionGeometry, change: np.ndarray) -> StepUpdate:
+        """:return: ``update`` with the part of its action change ``change`` that leaves the box fitted back"""
+        if self.action_bound is None:
+            return update
+        target = geometry.mean + change
+        clipped = np.clip(target, -self.action_bound, self.action_bound)
+        if np.array_equal(clipped, target):
+            return update
+        self.projected += 1
+        return dataclasses.replace(update, delta=update.delta + geometry.fit_change(clipped - target))
 
     def diagnostics(self) -> dict[str, float]:
         newton = self.current_newton()

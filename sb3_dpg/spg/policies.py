@@ -50,6 +50,10 @@ class LinearGaussianPolicy(LinearPolicy):
         score = (actions - mean) / self.std**2
         return (score[:, :, None] * phi[:, None, :]).reshape(len(phi), self.n_params)
 
+    def action_gradient_weights(self, compatible_weights: np.ndarray) -> np.ndarray:
+        # Q = wᵀ((a - μ)/σ² ⊗ φ) + ..., so ∇_a Q = Wφ/σ².
+        return compatible_weights.reshape(self.action_dim, self.n_features) / self.std**2
+
     def gradient(
         self, phi: np.ndarray, compatible: np.ndarray, w: np.ndarray, sample_weights: np.ndarray | None
     ) -> np.ndarray:
