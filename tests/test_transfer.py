@@ -259,6 +259,72 @@ def test_the_critic_discount_schedule_continues_after_loading(tmp_path) -> None:
     assert loaded.step_rule.warmup_trials == 10 and loaded.step_rule.total_trials == 10
 
 
+def _key_matrix_critic(growth: float, inactive_feature: bool = False) -> LSTDQCritic:
+    """A critic fitted on a chain whose baseline features grow by ``growth`` a step: ψ(s') = growth · ψ(s)."""
+    rng = np.random.default_rng(0)
+    psi = rng.uniform(0.5, 1.5, (200, 3))
+    if inactive_feature:
+        psi[:, 2] = 0.0
+    critic = LSTDQCritic(2, 3, gamma=0.99, ridge=1e-6, forgetting=0.0)
+    critic.fit(rng.standard_normal((200, 2)), psi, growth * psi, -np.sum(psi**2, axis=1), None)
+    return critic
+
+
+def test_the_key_matrix_says_when_the_discounted_value_diverges() -> None:
+    # γ · growth > 1: Σ γᵗ r_t grows without bound, and TD's fixed point at this γ is unstable.
+    assert _key_matrix_critic(growth=1.05).value_diverges()
+    assert not _key_matrix_critic(growth=0.9).value_diverges()
+    # A feature that is never active gives a zero eigenvalue, which is not divergence.
+    assert not _key_matrix_critic(growth=0.9, inactive_feature=True).value_diverges()
+
+
+def _horizon_trace(**kwargs) -> tuple[NDPG, list[float], list[float]]:
+    """:return: NDPG on LQR2D-v0 seed 2 after 15k steps, and its critic's discount and horizon factor per trial"""
+    features = dict(
+        features="linear",
+        features_kwargs=dict(bias=False),
+        value_features="quadratic",
+        value_features_kwargs=dict(linear_terms=False),
+    )
+    model = NDPG("LQR2D-v0", seed=2, policy_kwargs=features, **kwargs)
+    discounts, scales = [], []
+    train = model.train
+
+    def recording_train() -> None:
+        discounts.append(model.critic_gamma)
+        scales.append(model.critic_horizon_scale)
+        train()
+
+    model.train = recording_train  # type: ignore[method-assign]
+    return model.learn(15_000), discounts, scales
+
+
+def test_the_critics_horizon_is_halved_while_the_value_diverges_and_grows_back() -> None:
+    # LQR2D-v0, seed 2: the first fit points the wrong way and the first steps make the closed loop unstable.
+    from sb3_dpg_envs.lqr import gain_of, optimal_gain, relative_gain_error
+
+    model, discounts, scales = _horizon_trace()
+    # While the closed loop is unstable (the first ~20 trials), the horizon falls below the schedule's 20 steps...
+    assert min(discounts) < 0.9 and 0 < sum(scale < 1.0 for scale in scales[:30]) == sum(scale < 1.0 for scale in scales)
+    # ...and once the policy stabilises it follows the schedule again.
+    assert scales[-1] == 1.0 and model.critic_gamma == 0.99
+    error = relative_gain_error(gain_of(model), optimal_gain(gym.make("LQR2D-v0").unwrapped, 0.99).gain)
+    assert error < 0.02  # without the guard the run stays near its start gain: 108 %
+
+
+def test_without_the_horizon_schedule_there_is_no_guard() -> None:
+    _, discounts, scales = _horizon_trace(critic_gamma_start=None)
+    assert set(scales) == {1.0} and set(discounts) == {0.99}
+
+
+def test_the_horizon_factor_is_saved_with_the_model(tmp_path) -> None:
+    model = NDPG("ToyMDP-v0", seed=0).learn(100)
+    model.critic_horizon_scale = 0.25
+    model.save(tmp_path / "model")
+    loaded = NDPG.load(tmp_path / "model", env=gym.make("ToyMDP-v0"))
+    assert loaded.critic_horizon_scale == 0.25 and loaded.critic_gamma == model.critic_gamma < model._scheduled_critic_gamma()
+
+
 def test_a_window_with_forgetting_is_refused_with_the_way_out() -> None:
     with pytest.raises(ValueError, match=r"critic_window=1.*critic_forgetting=0"):
         NDPG("ToyMDP-v0", critic_window=5, critic_forgetting=0.9)

@@ -205,7 +205,13 @@ class LinearPolicyGradient(BaseAlgorithm):
         marginally stable LQR, with one 50-step episode, about as often as the right way), so the first
         steps follow the gradient of a nearer-sighted objective, which points the same way wherever
         the policy is still poor (an increasing discount; François-Lavet, Fonteneau & Ernst 2015).
-        ``None`` (default) fits with ``gamma`` throughout; a ``γ₀ >= gamma`` has no effect
+        With the schedule, the horizon also has a guard. After a fit whose TD key matrix has an
+        eigenvalue with a negative real part (:meth:`~sb3_dpg.common.lstd.LSTDQCritic.value_diverges`:
+        the policy's discounted value diverges, as for an unstable closed loop with unbounded costs),
+        the horizon is halved for the next fit. After a fit without one, it doubles back, up to the
+        schedule's horizon. The factor is saved with the model and logged as
+        ``train/critic_horizon_scale``.
+        ``None`` (default) fits with ``gamma`` throughout, without the guard; a ``γ₀ >= gamma`` has no effect
     :param critic_gamma_fraction: the share of the planned trials, in (0, 1], over which the critic's
         horizon grows
     :param on_nonfinite: ``"raise"`` (default) or ``"skip"`` a trial whose data is not finite
@@ -333,6 +339,7 @@ class LinearPolicyGradient(BaseAlgorithm):
             )
         self.critic_gamma_start = None if critic_gamma_start is None else float(critic_gamma_start)
         self.critic_gamma_fraction = float(critic_gamma_fraction)
+        self.critic_horizon_scale = 1.0
         self.planned_trials: int | None = None
         self.on_nonfinite = on_nonfinite
         self.log_interval = log_interval
@@ -657,13 +664,24 @@ class LinearPolicyGradient(BaseAlgorithm):
         if self.exploration is not None:
             self.exploration.observe(update.estimate)
             self.exploration.end_trial()
+        if self.critic_gamma_start is not None:
+            self._guard_critic_horizon()
         self.n_trials += 1
         self._n_updates += 1
         self._pending_diagnostics = (update, fits[-1], len(batch))
 
-    @property
-    def critic_gamma(self) -> float:
-        """:return: ``γ_t``, the discount of the critic's next fit (see ``critic_gamma_start``)"""
+    def _guard_critic_horizon(self) -> None:
+        """
+        Halve the critic's horizon while its last fit says the policy's discounted value diverges, and
+        let it grow back, doubling a trial, once it does not (see ``critic_gamma_start``).
+        """
+        if self.policy.critic.value_diverges():
+            self.critic_horizon_scale = max(self.critic_horizon_scale / 2.0, 2.0**-10)
+        elif self.critic_horizon_scale < 1.0:
+            self.critic_horizon_scale = min(self.critic_horizon_scale * 2.0, 1.0)
+
+    def _scheduled_critic_gamma(self) -> float:
+        """:return: the discount the horizon's schedule sets for the critic's next fit"""
         start = self.critic_gamma_start
         if start is None or start >= self.gamma or self.planned_trials is None:
             return self.gamma
@@ -675,6 +693,16 @@ class LinearPolicyGradient(BaseAlgorithm):
         # The horizon 1/(1 - γ) grows linearly from 1/(1 - γ₀) to 1/(1 - gamma).
         start_horizon, end_horizon = 1.0 / (1.0 - start), 1.0 / (1.0 - self.gamma)
         return 1.0 - 1.0 / (start_horizon + (end_horizon - start_horizon) * progress)
+
+    @property
+    def critic_gamma(self) -> float:
+        """:return: ``γ_t``, the discount of the critic's next fit (see ``critic_gamma_start``)"""
+        scheduled = self._scheduled_critic_gamma()
+        if self.critic_horizon_scale == 1.0:
+            return scheduled
+        # The horizon 1/(1 - γ) shortened by the guard, to no less than one step (γ = 0).
+        horizon = max(self.critic_horizon_scale / (1.0 - scheduled), 1.0) if scheduled < 1.0 else math.inf
+        return 1.0 - 1.0 / horizon
 
     def _critic_data(self, batch: TrialBatch, behaviour_std: float) -> tuple[TrialBatch, float | np.ndarray]:
         """
@@ -712,6 +740,8 @@ class LinearPolicyGradient(BaseAlgorithm):
         record("train/guard_events", self.step_rule.guard_events)
         record("train/batch_size", batch_size)
         record("train/critic_gamma", self.policy.critic.gamma)
+        if self.critic_gamma_start is not None:
+            record("train/critic_horizon_scale", self.critic_horizon_scale)
         for key, value in self.step_rule.diagnostics().items():
             record(f"train/{key}", value)
         if self.exploration is not None:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import warnings
 from dataclasses import dataclass
 
@@ -115,6 +116,36 @@ class LSTDQCritic:
         if self.reward_centering:
             arrays.update(feature_sum=self.feature_sum, reward_sums=self.reward_sums)
         return arrays
+
+    def value_diverges(self, tolerance: float = 0.05) -> bool:
+        """
+        Whether the last fit's statistics say that the evaluated policy's discounted value diverges.
+
+        TD(0)'s expected update of the baseline weights is ``v ← v + α(b - Kv)``, with the key matrix
+        ``K = Σ ρψ(ψ - γψ')ᵀ``. Its fixed point, the value LSTD solves for, is stable only if every
+        eigenvalue of ``K`` has a positive real part (Tsitsiklis & Van Roy 1997; Sutton, Mahmood & White
+        2016, "An emphatic approach to the problem of off-policy TD learning"). Where the costs grow
+        faster than the discount shrinks them (an LQR whose closed loop has spectral radius ``ρ`` with
+        ``γρ² > 1``), ``K`` has an eigenvalue with a negative real part, and the fit carries no
+        information.
+
+        :param tolerance: eigenvalues count below ``-tolerance`` times the largest diagonal entry of ``K``
+            (features that are never active give zero eigenvalues, which do not)
+        :return: whether ``K`` has such an eigenvalue
+        """
+        key = self.A[self.n_compatible :, self.n_compatible :]
+        scale = float(np.max(np.abs(np.diag(key)))) if key.size else 0.0
+        if not (scale > 0.0 and math.isfinite(scale)):
+            return False
+        # Re λ >= the least eigenvalue of the symmetric part: where the shifted part is positive definite
+        # (one Cholesky factorisation), no eigenvalue can be below the tolerance, and none is computed.
+        shifted = 0.5 * (key + key.T)
+        shifted.ravel()[:: len(key) + 1] += tolerance * scale
+        try:
+            np.linalg.cholesky(shifted)
+            return False
+        except np.linalg.LinAlgError:
+            return bool(np.linalg.eigvals(key).real.min() < -tolerance * scale)
 
     @property
     def mean_reward(self) -> float:
