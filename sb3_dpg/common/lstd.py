@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 import warnings
 from dataclasses import dataclass
 
@@ -135,7 +134,7 @@ class LSTDQCritic:
         """
         key = self.A[self.n_compatible :, self.n_compatible :]
         scale = float(np.max(np.abs(np.diag(key)))) if key.size else 0.0
-        if not (scale > 0.0 and math.isfinite(scale)):
+        if not (scale > 0.0 and np.isfinite(key).all()):
             return False
         # Re λ >= the least eigenvalue of the symmetric part: where the shifted part is positive definite
         # (one Cholesky factorisation), no eigenvalue can be below the tolerance, and none is computed.

@@ -63,7 +63,8 @@ class LinearPolicy(BasePolicy):
         ``½(a - μ_θ(s))ᵀH(a - μ_θ(s))``, one per pair of action coordinates (``m(m+1)/2``), whose weights
         estimate the Hessian ``H`` of ``Q`` in the actions, and so the critic's maximiser (read by the
         trust-region step's Newton step and by adaptive exploration). ``"isotropic"`` keeps one feature,
-        ``½‖a - μ_θ(s)‖²`` (``H = hI``), as models saved by sb3-dpg 0.x before the matrix did
+        ``½‖a - μ_θ(s)‖²`` (``H = hI``): the critic of files saved before the Hessian had a feature per
+        pair, which :meth:`load_state_dict` recognises by their shape
     :param critic_reward_centering: fit the critic to centred rewards (see
         :class:`~sb3_dpg.common.lstd.LSTDQCritic`)
     :param seed: seed for random centres and the initial θ

@@ -119,7 +119,8 @@ class StepUpdate:
     One step of a rule.
 
     :param delta: ``Δθ``
-    :param step_size: the scalar that multiplied the direction
+    :param step_size: the scalar that multiplied the direction (for a Newton step, which need not lie
+        along it, the ratio of the two's RMS changes of the mean action)
     :param estimate: the estimate the step was taken from
     :param guarded: whether the guard limited this step
     """
