@@ -139,11 +139,6 @@ def final_returns(env_id: str, budget: int, kwargs: dict[str, Any], seed: int, m
     return means
 
 
-def final_return(env_id: str, budget: int, kwargs: dict[str, Any], seed: int) -> float:
-    """:return: NDPG's mean return over 20 deterministic episodes after ``budget`` steps, the benchmark's features"""
-    return final_returns(env_id, budget, kwargs, seed)[0]
-
-
 def _mean_and_ci(values: list[float]) -> str:
     array = np.asarray(values)
     return f"{array.mean():.3f} ± {1.96 * array.std(ddof=1) / np.sqrt(len(array)):.3f}"
@@ -207,7 +202,8 @@ def print_exploration_returns(pool: concurrent.futures.Executor) -> None:
     print("5. NDPG's exploration: mean return of 20 deterministic episodes (mean ± 95 % CI, min)")
     for env_id, budget, n_seeds in (("Swimmer-v5", 50_000, 10), ("MountainCarContinuous-v0", 50_000, 8)):
         for kwargs, label in EXPLORATION_VARIANTS:
-            returns = list(pool.map(final_return, [env_id] * n_seeds, [budget] * n_seeds, [kwargs] * n_seeds, range(n_seeds)))
+            results = pool.map(final_returns, [env_id] * n_seeds, [budget] * n_seeds, [kwargs] * n_seeds, range(n_seeds))
+            returns = [twenty for twenty, *_ in results]
             print(f"{env_id:<25} {label:<24} {_mean_and_ci(returns)}  min {min(returns):.1f}")
 
 

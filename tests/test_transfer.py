@@ -203,6 +203,19 @@ def test_the_critic_window_refits_the_kept_trials_and_is_saved(tmp_path) -> None
     assert not np.array_equal(continued(True), continued(False))  # the saved window is what the critic refits
 
 
+def _read_before_each_train(model: NDPG, read) -> list:
+    """:return: the list that ``read()`` is appended to before each of ``model``'s actor updates"""
+    values = []
+    train = model.train
+
+    def recording_train() -> None:
+        values.append(read())
+        train()
+
+    model.train = recording_train  # type: ignore[method-assign]
+    return values
+
+
 def test_the_critic_horizon_grows_from_its_start_to_gamma_and_is_logged(tmp_path) -> None:
     model = NDPG("ToyMDP-v0", seed=0, gamma=0.99, critic_gamma_start=0.95, critic_gamma_fraction=0.5)
     model.set_logger(configure(str(tmp_path), ["csv"]))
@@ -230,14 +243,7 @@ def test_without_a_start_the_critic_discounts_with_gamma() -> None:
     assert NDPG("ToyMDP-v0", gamma=0.9, critic_gamma_start=0.95).learn(40).policy.critic.gamma == 0.9
     # Undiscounted: γ₀ for the first fit, then the infinite horizon.
     undiscounted = NDPG("ToyMDP-v0", gamma=1.0, critic_gamma_start=0.95)
-    discounts = []
-    train = undiscounted.train
-
-    def recording_train() -> None:
-        discounts.append(undiscounted.critic_gamma)
-        train()
-
-    undiscounted.train = recording_train  # type: ignore[method-assign]
+    discounts = _read_before_each_train(undiscounted, lambda: undiscounted.critic_gamma)
     undiscounted.learn(200)
     assert discounts == [0.95] + [1.0] * 9
 
@@ -287,16 +293,9 @@ def _horizon_trace(**kwargs) -> tuple[NDPG, list[float], list[float]]:
         value_features_kwargs=dict(linear_terms=False),
     )
     model = NDPG("LQR2D-v0", seed=2, policy_kwargs=features, **kwargs)
-    discounts, scales = [], []
-    train = model.train
-
-    def recording_train() -> None:
-        discounts.append(model.critic_gamma)
-        scales.append(model.critic_horizon_scale)
-        train()
-
-    model.train = recording_train  # type: ignore[method-assign]
-    return model.learn(15_000), discounts, scales
+    readings = _read_before_each_train(model, lambda: (model.critic_gamma, model.critic_horizon_scale))
+    model.learn(15_000)
+    return model, [gamma for gamma, _ in readings], [scale for _, scale in readings]
 
 
 def test_the_critics_horizon_is_halved_while_the_value_diverges_and_grows_back() -> None:
@@ -429,26 +428,8 @@ def test_the_critics_action_model_does_not_shrink_with_the_exploration_noise(sig
     # σ = 0.01 as at 1.
     from sb3_dpg.dpg.policies import LinearDeterministicPolicy
 
-    space = gym.spaces.Box(-1.0, 1.0, (2,))
-    policy = LinearDeterministicPolicy(
-        space,
-        gym.spaces.Box(-1.0, 1.0, (1,)),
-        features="linear",
-        gamma=0.0,
-        critic_curvature=True,
-        critic_forgetting=0.0,
-        critic_reward_centering=True,
-    )
-    rng = np.random.default_rng(0)
-    observations = rng.uniform(-1, 1, (400, 2))
-    phi = policy.feature_map(observations)
-    mean = policy.mean_actions(phi)
-    actions = mean + sigma * rng.standard_normal((400, 1))
     true_w, true_h = np.array([0.5, -1.0, 0.3]), -4.0
-    offsets = actions - mean
-    rewards = 2.0 + (offsets * phi) @ true_w + 0.5 * true_h * offsets[:, 0] ** 2
-    psi = policy.value_map(observations)
-    fit, _ = policy.fit_critic_deferred(phi, psi, np.zeros_like(psi), rewards, actions, mean, sigma)
+    _, fit = _bandit_fit(LinearDeterministicPolicy, true_w[None, :], np.array([[true_h]]), sigma, n_samples=400)
     np.testing.assert_allclose(fit.compatible_weights, true_w, rtol=1e-2)
     assert fit.curvature.shape == (1, 1) and fit.curvature[0, 0] == pytest.approx(true_h, rel=1e-2)
 
@@ -460,14 +441,18 @@ TRUE_W = np.array([[0.5, -1.0, 0.3], [0.2, 0.4, -0.6]])
 TRUE_H = np.array([[-4.0, 1.0], [1.0, -1.5]])
 
 
-def _two_action_fit(policy_class: type, sigma: float = 0.3, **policy_kwargs):
+def _bandit_fit(
+    policy_class: type, weights: np.ndarray, hessian: np.ndarray, sigma: float, n_samples: int = 600, **policy_kwargs
+):
     """
-    :return: the policy and its critic's fit on ``Q = 2 + oᵀWφ + ½oᵀHo``, ``o = a - μ`` (no next state; the
-        critic's small ridge is all that separates the fit from the truth)
+    :return: the policy (linear features of a 2-D state, ``len(hessian)`` actions) and its critic's fit on a
+        bandit with ``Q = 2 + oᵀWφ + ½oᵀHo``, ``o = a - μ`` (no next state; the critic's small ridge is all
+        that separates the fit from the truth)
     """
+    n_actions = len(hessian)
     policy = policy_class(
         gym.spaces.Box(-1.0, 1.0, (2,)),
-        gym.spaces.Box(-1.0, 1.0, (2,)),
+        gym.spaces.Box(-1.0, 1.0, (n_actions,)),
         features="linear",
         gamma=0.0,
         critic_curvature=True,
@@ -476,15 +461,20 @@ def _two_action_fit(policy_class: type, sigma: float = 0.3, **policy_kwargs):
         **policy_kwargs,
     )
     rng = np.random.default_rng(0)
-    observations = rng.uniform(-1, 1, (600, 2))
+    observations = rng.uniform(-1, 1, (n_samples, 2))
     phi = policy.feature_map(observations)
     mean = policy.mean_actions(phi)
-    actions = mean + sigma * rng.standard_normal((600, 2))
+    actions = mean + sigma * rng.standard_normal((n_samples, n_actions))
     offsets = actions - mean
-    rewards = 2.0 + np.sum(offsets * (phi @ TRUE_W.T), axis=1) + 0.5 * np.einsum("ti,ij,tj->t", offsets, TRUE_H, offsets)
+    rewards = 2.0 + np.sum(offsets * (phi @ weights.T), axis=1) + 0.5 * np.einsum("ti,ij,tj->t", offsets, hessian, offsets)
     psi = policy.value_map(observations)
     fit, _ = policy.fit_critic_deferred(phi, psi, np.zeros_like(psi), rewards, actions, mean, sigma)
     return policy, fit
+
+
+def _two_action_fit(policy_class: type, sigma: float = 0.3, **policy_kwargs):
+    """:return: :func:`_bandit_fit` with two actions, ``TRUE_W`` and ``TRUE_H``"""
+    return _bandit_fit(policy_class, TRUE_W, TRUE_H, sigma, **policy_kwargs)
 
 
 def test_the_critic_estimates_the_hessian_of_q_in_the_actions() -> None:
