@@ -16,9 +16,10 @@ The evidence behind the pieces of the shared learning rule, printed as tables.
    at γ = 0.99.
 4. **Pendulum-v1** (the benchmark's 13 × 13 angle RBF features, 100k steps): NDPG's mean return over
    20 deterministic episodes, and over the next 200 (one Pendulum episode's return depends much on its
-   start state, so 20 episodes of one policy scatter by tens), with its defaults and with a constant
-   trust radius (``decay_trials=None``), each with the default exploration and with the anneal alone
-   (``behaviour_std="anneal"``, the default before ``"adaptive"``).
+   start state, so 20 episodes of one policy scatter by tens), with its defaults, without Kesten's rule
+   in the averaging phase (``reversal_decay=None``, the default before it), at a constant trust radius
+   (no time decay either), and with the anneal alone (``behaviour_std="anneal"``, the default before
+   ``"adaptive"``).
 5. **The adaptive exploration** (``behaviour_std="adaptive"``, the default) against the anneal alone
    and against a fixed white σ = 0.4: NDPG on Swimmer-v5 (50k steps, 10 seeds; the benchmark's linear features) and
    on MountainCarContinuous-v0 (50k steps, 8 seeds; 5 RBF centres per dimension), the mean return over
@@ -49,7 +50,8 @@ NO_AVERAGING = {"step_rule_kwargs": {"averaging_start": None}}
 ANNEAL_TO_THE_END = {"behaviour_std_kwargs": {"fraction": 1.0}}
 #: The trust region and exploration of the version before the averaging: σ annealed until the end, no averaging.
 PREVIOUS = {"behaviour_std_kwargs": {"fraction": 1.0}, "step_rule_kwargs": {"averaging_start": None}}
-CONSTANT_RADIUS = {"step_rule_kwargs": {"decay_trials": None}}
+NO_KESTEN = {"step_rule_kwargs": {"reversal_decay": None}}
+CONSTANT_RADIUS = {"step_rule_kwargs": {"decay_trials": None, "reversal_decay": None}}
 ANNEAL = {"behaviour_std": "anneal"}
 EXPLORATION_VARIANTS = (
     ({}, "defaults (adaptive)"),
@@ -186,9 +188,9 @@ def print_pendulum_returns(pool: concurrent.futures.Executor, seeds: range) -> N
     )
     variants = (
         ({}, "defaults"),
-        (CONSTANT_RADIUS, "decay_trials=None"),
+        (NO_KESTEN, "reversal_decay=None"),
+        (CONSTANT_RADIUS, "constant radius"),
         (ANNEAL, "anneal"),
-        ({**ANNEAL, **CONSTANT_RADIUS}, "anneal, no decay"),
     )
     for kwargs, label in variants:
         n = len(seeds)

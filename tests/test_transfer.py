@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import pickle
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -138,9 +140,60 @@ def test_trials_the_radius_limits_do_not_count_toward_the_averaging() -> None:
     assert rule.averaged_trials == 0 and rule.current_newton() == 0.5
 
 
+def _radius_limited_steps(rule: TrustRegionStep, directions: list[float]) -> list[float]:
+    """:return: the radius of each step of ``rule`` along the given one-feature directions (the maximiser far away)"""
+    phi, radii = np.ones((20, 1)), []
+    for direction in directions:
+        rule.step(np.zeros(1), lambda theta, d=direction: _estimate(phi, np.zeros((20, 1)), np.array([d])))
+        radii.append(rule.last_radius)
+    return radii
+
+
+def test_kestens_rule_shrinks_the_radius_where_the_directions_reverse_in_the_averaging_phase() -> None:
+    kwargs = dict(radius=0.1, newton=None, action_bound=None, warmup_trials=None, decay_trials=None, reversal_lag=2)
+    # Directions that alternate in pairs, +,+,-,-,...: each opposes the one two trials back.
+    noisy = TrustRegionStep(reversal_decay=5.0, averaging_start=0.5, **kwargs)
+    noisy.plan(20)
+    radii = _radius_limited_steps(noisy, [1.0, 1.0, -1.0, -1.0] * 5)
+    # Trials 1-10 are before the averaging: no reversal counts, the radius stays.
+    assert radii[:10] == [0.1] * 10 and noisy.reversals == 10
+    np.testing.assert_allclose(radii[10:], [0.1 / (1 + k / 5.0) for k in range(1, 11)])
+    # A direction that keeps its sign never reverses: the radius stays where the policy climbs.
+    climbing = TrustRegionStep(reversal_decay=5.0, averaging_start=0.0, **kwargs)
+    climbing.plan(20)
+    assert _radius_limited_steps(climbing, [1.0, 2.0, 0.5, 3.0] * 5) == [0.1] * 20 and climbing.reversals == 0
+    # reversal_decay=None is the rule without it.
+    off = TrustRegionStep(reversal_decay=None, averaging_start=0.0, **kwargs)
+    off.plan(20)
+    assert _radius_limited_steps(off, [1.0, 1.0, -1.0, -1.0] * 5) == [0.1] * 20
+    assert "direction_reversals" in noisy.diagnostics() and "direction_reversals" not in off.diagnostics()
+
+
+def test_kestens_count_is_saved_with_the_rule_and_older_rules_load_without_it() -> None:
+    rule = TrustRegionStep(newton=None, action_bound=None, warmup_trials=None, averaging_start=0.0, reversal_lag=1)
+    rule.plan(10)
+    _radius_limited_steps(rule, [1.0, -1.0, 1.0])
+    copied = pickle.loads(pickle.dumps(rule))
+    assert copied.reversals == rule.reversals == 2
+    np.testing.assert_array_equal(copied.recent_directions[0], rule.recent_directions[0])
+    # A rule pickled before the reversals existed has no such state: it loads without Kesten's rule.
+    state = {
+        k: v for k, v in rule.__dict__.items() if k not in ("reversal_decay", "reversal_lag", "reversals", "recent_directions")
+    }
+    legacy = TrustRegionStep.__new__(TrustRegionStep)
+    legacy.__setstate__(state)
+    assert legacy.reversal_decay is None and legacy.reversals == 0 and len(legacy.recent_directions) == 0
+    assert legacy.current_radius() == pytest.approx(rule.radius / np.sqrt(1 + (rule.t - 1) / rule.decay_trials))
+
+
 @pytest.mark.parametrize(
     ("kwargs", "message"),
-    [(dict(warmup_trials=0), "warmup_trials"), (dict(averaging_start=1.0), "averaging_start")],
+    [
+        (dict(warmup_trials=0), "warmup_trials"),
+        (dict(averaging_start=1.0), "averaging_start"),
+        (dict(reversal_decay=0.0), "reversal_decay"),
+        (dict(reversal_lag=0), "reversal_lag"),
+    ],
 )
 def test_bad_trust_region_schedules_are_rejected(kwargs: dict, message: str) -> None:
     with pytest.raises(ValueError, match=message):

@@ -9,6 +9,7 @@ estimates ``(g, d)`` at any parameter vector, so Nesterov can look ahead on the 
 
 from __future__ import annotations
 
+import collections
 import copy
 import dataclasses
 import math
@@ -485,6 +486,16 @@ class TrustRegionStep(StepRule):
     ``E[Q]`` in θ is ``-(H ⊗ ΦᵀΦ/T)⁻¹ (I ⊗ ΦᵀΦ/T) vec(W)``. The radius also decays,
     ``ε_t = radius / √(1 + (t-1)/decay_trials)``.
 
+    In the averaging phase (``averaging_start``) both kinds of step settle. Newton steps average the
+    critic's maximisers (``η_k ≈ 1/k``). Steps that the radius limits shrink by Kesten's rule (Kesten
+    1958; Delyon & Juditsky 1993 in several dimensions): the radius is divided by ``1 + r/reversal_decay``,
+    where ``r`` counts the trials whose direction reversed the one of ``reversal_lag`` trials before. A
+    reversal means a negative inner product of the two directions' action changes over the trial's
+    states. With the critic's default window of 10 trials, the two directions are fitted on disjoint
+    data. While the policy climbs, they agree and the radius stays. Where the critic's noise dominates
+    them they reverse often, and the radius then falls like ``1/t``, whose squares sum (Robbins & Monro
+    1951), so the iterates stop wandering.
+
     With ``action_bound`` (default 1, the edge of the action box), the wanted change is projected:
     the new mean is ``clip(μ + Δμ, -bound, bound)`` at every state of the trial: the step is the
     unprojected one plus the least-squares fit of the clipped part, ``clip(μ + Δμ) - (μ + Δμ)``. A
@@ -501,6 +512,11 @@ class TrustRegionStep(StepRule):
         decay, -369 ± 198 at a constant radius, two seeds below -680). The radii
         still sum to infinity (``Σ ε_t = ∞``, Robbins & Monro 1951), so the policy can travel any
         distance. ``None`` keeps the radius constant
+    :param reversal_decay: in the averaging phase, the reversals of the direction after which Kesten's rule
+        has halved the radius (default 10), so that a policy the critic's noise moves back and forth stops
+        wandering (see ``docs/site/step_rules.md`` for Pendulum-v1 with and without it). ``None`` disables it
+    :param reversal_lag: the trials between the two directions that a reversal compares (default 10, the
+        critic's default window)
     :param action_bound: the box edge of the projection (``None`` disables it)
     :param newton: a fraction ``η`` of the Newton step, taken where it moves the mean action by less than
         the radius: the critic estimates the Hessian ``H = ∂²Q/∂a²`` (features ``½(a - μ)ᵀH(a - μ)``), and
@@ -537,6 +553,8 @@ class TrustRegionStep(StepRule):
         min_change: float = 1e-12,
         warmup_trials: int | None = 10,
         averaging_start: float | None = 0.5,
+        reversal_decay: float | None = 10.0,
+        reversal_lag: int = 10,
         max_step_norm: float | None = None,
     ) -> None:
         super().__init__(max_step_norm)
@@ -563,6 +581,17 @@ class TrustRegionStep(StepRule):
                 f"averaging_start must be a share of the planned trials in [0, 1) or None, got {averaging_start!r}"
             )
         self.averaging_start = None if averaging_start is None else float(averaging_start)
+        if reversal_decay is not None:
+            _check_positive("reversal_decay", reversal_decay)
+        if not (isinstance(reversal_lag, (int, np.integer)) and reversal_lag >= 1):
+            raise ValueError(
+                f"reversal_lag must be an integer >= 1 (trials between two compared directions), got {reversal_lag!r}"
+            )
+        self.reversal_decay = None if reversal_decay is None else float(reversal_decay)
+        self.reversal_lag = int(reversal_lag)
+        self.reversals = 0
+        #: The directions of the last ``reversal_lag`` trials, oldest first.
+        self.recent_directions: collections.deque[np.ndarray] = collections.deque(maxlen=self.reversal_lag)
         self.total_trials: int | None = None
         self.averaged_trials = 0
         self.last_radius = self.radius
@@ -575,9 +604,19 @@ class TrustRegionStep(StepRule):
         return self.newton is not None
 
     def __setstate__(self, state: dict[str, Any]) -> None:
-        # Files saved before the warm-up and the averaging existed took neither.
-        legacy = {"warmup_trials": None, "averaging_start": None, "total_trials": None, "averaged_trials": 0}
+        # Files saved before the warm-up, the averaging and Kesten's rule existed took none of them.
+        legacy = {
+            "warmup_trials": None,
+            "averaging_start": None,
+            "total_trials": None,
+            "averaged_trials": 0,
+            "reversal_decay": None,
+            "reversal_lag": 10,
+            "reversals": 0,
+        }
         self.__dict__.update({**legacy, **state})
+        if "recent_directions" not in self.__dict__:
+            self.recent_directions = collections.deque(maxlen=self.reversal_lag)
 
     def plan(self, total_trials: int) -> None:
         self.total_trials = int(total_trials)
@@ -587,9 +626,21 @@ class TrustRegionStep(StepRule):
         radius = self.radius
         if self.warmup_trials is not None:
             radius *= min(1.0, self.t / self.warmup_trials)
-        if self.decay_trials is None:
-            return radius
-        return radius / math.sqrt(1.0 + (self.t - 1) / self.decay_trials)
+        if self.decay_trials is not None:
+            radius /= math.sqrt(1.0 + (self.t - 1) / self.decay_trials)
+        if self.reversal_decay is not None:
+            radius /= 1.0 + self.reversals / self.reversal_decay
+        return radius
+
+    def _count_reversal(self, direction: np.ndarray, change: np.ndarray, geometry: ActionGeometry) -> None:
+        """Kesten's rule: in the averaging phase, count a direction that opposes the one ``reversal_lag`` trials back."""
+        if self.reversal_decay is None:
+            return
+        recent = self.recent_directions
+        if len(recent) == self.reversal_lag and self._averaging():
+            if float(np.sum(change * geometry.action_change(recent[0]))) < 0.0:
+                self.reversals += 1
+        recent.append(direction.copy())
 
     def _averaging(self) -> bool:
         """:return: whether the current trial is in the averaging phase (see ``averaging_start``)"""
@@ -611,9 +662,11 @@ class TrustRegionStep(StepRule):
         direction = estimate.direction
         change = geometry.action_change(direction)
         rms = geometry.rms(change)
-        self.last_radius = length = self.current_radius()
         if not (math.isfinite(rms) and rms > self.min_change):
+            self.last_radius = self.current_radius()
             return StepUpdate(np.zeros_like(direction), 0.0, estimate, True)
+        self._count_reversal(direction, change, geometry)
+        self.last_radius = length = self.current_radius()
         newton = self.current_newton()
         if newton is not None and estimate.newton_step is not None:
             newton_delta = newton * estimate.newton_step
@@ -646,6 +699,7 @@ class TrustRegionStep(StepRule):
             "trust_radius": self.last_radius,
             "action_change": self.last_change,
             "projected_steps": float(self.projected),
+            **({} if self.reversal_decay is None else {"direction_reversals": float(self.reversals)}),
             **({} if newton is None else {"newton_fraction": newton}),
         }
 
@@ -730,7 +784,9 @@ for _name, _space in (
 register_step_rule("adaptive", {"c": (1 / 64, 512.0, True), "max_step_norm": (0.05, 5.0, True)})(AdaptiveStep)
 register_step_rule("momentum", _MOMENTUM_SPACE)(_momentum(ClassicalMomentum))
 register_step_rule("nesterov", _MOMENTUM_SPACE)(_momentum(NesterovMomentum))
-register_step_rule("trust_region", {"radius": (0.01, 1.0, True), "decay_trials": (1.0, 1000.0, True)})(TrustRegionStep)
+register_step_rule(
+    "trust_region", {"radius": (0.01, 1.0, True), "decay_trials": (1.0, 1000.0, True), "reversal_decay": (1.0, 100.0, True)}
+)(TrustRegionStep)
 
 
 def make_step_rule(step_rule: str | StepRule | StepSchedule | float = "decay", **kwargs: Any) -> StepRule:
