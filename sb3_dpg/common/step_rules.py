@@ -508,10 +508,10 @@ class TrustRegionStep(StepRule):
     :param decay_trials: trials over which the radius falls by ``√2`` (default 50). Where the critic's
         curvature is rarely concave, the Newton step seldom applies, and at a constant radius the
         policy keeps moving by ``ε`` a trial along the critic's noisy directions, and some runs wander off
-        (NDPG on Pendulum-v1 with 13 × 13 angle RBF features, 100k steps, 6 seeds: -185 ± 29 with the
-        decay, -369 ± 198 at a constant radius, two seeds below -680). The radii
-        still sum to infinity (``Σ ε_t = ∞``, Robbins & Monro 1951), so the policy can travel any
-        distance. ``None`` keeps the radius constant
+        (NDPG on Pendulum-v1 with 13 × 13 angle RBF features, 100k steps, 6 seeds, the mean return of
+        200 episodes: -185 ± 29 with the decay alone, -369 ± 198 at a constant radius, two seeds below
+        -680; -159 ± 6 with Kesten's rule too). The radii still sum to infinity (``Σ ε_t = ∞``,
+        Robbins & Monro 1951), so the policy can travel any distance. ``None``: no time decay
     :param reversal_decay: in the averaging phase, the reversals of the direction after which Kesten's rule
         has halved the radius (default 10), so that a policy the critic's noise moves back and forth stops
         wandering (see ``docs/site/step_rules.md`` for Pendulum-v1 with and without it). ``None`` disables it
