@@ -24,6 +24,11 @@ The evidence behind the pieces of the shared learning rule, printed as tables.
    and against a fixed white σ = 0.4: NDPG on Swimmer-v5 (50k steps, 10 seeds; the benchmark's linear features) and
    on MountainCarContinuous-v0 (50k steps, 8 seeds; 5 RBF centres per dimension), the mean return over
    20 deterministic episodes.
+6. **The critic's actions** (``critic_actions``): on ``LQR4D-v0`` held at the Riccati gain ``K*``, the
+   relative error of the maximiser of one critic fit (10 trials of data, the Newton step's target) with
+   the executed actions (the default) and with the draws, for σ = 0.1 … 0.6 (12 seeds); and NDPG's mean
+   return over 20 deterministic episodes with each, on InvertedPendulum-v5 (20k steps, 10 seeds) and
+   Swimmer-v5 (50k steps, 20 seeds), paired by seed.
 
 About 15 minutes on 2 cores; needs the ``bench`` extra, as ``benchmarks/control.py`` does, whose
 task definitions (feature maps, the LQRs' γ) it reuses.
@@ -141,6 +146,51 @@ def final_returns(env_id: str, budget: int, kwargs: dict[str, Any], seed: int, m
     return means
 
 
+def maximiser_error(sigma: float, critic_actions: str, seed: int) -> float:
+    """
+    :return: ``‖K̂ - K*‖_F / ‖K*‖_F`` of the maximiser ``K̂`` of one critic fit on ``LQR4D-v0``: the fit of
+        the 10th trial (its window holds all 10), collected with θ held at ``K*`` and white noise of ``sigma``
+        half-widths
+    """
+    import gymnasium as gym
+
+    from sb3_dpg import NDPG
+    from sb3_dpg_envs.lqr import optimal_gain, relative_gain_error
+
+    class HeldAtItsStart(NDPG):
+        """NDPG whose θ stays where it starts; each trial keeps the maximiser of its critic fit."""
+
+        def train(self) -> None:
+            held = self.policy.theta.copy()
+            super().train()
+            newton_step = self.policy.newton_step(self._pending_diagnostics[1])
+            self.maximiser = None if newton_step is None else held + newton_step
+            self.policy.theta[:] = held
+
+    env = gym.make("LQR4D-v0")
+    optimum = optimal_gain(env.unwrapped, control.LQR_GAMMA).gain
+    model = HeldAtItsStart(
+        env,
+        seed=seed,
+        behaviour_std=sigma,
+        critic_gamma_start=None,
+        critic_actions=critic_actions,
+        gamma=control.LQR_GAMMA,
+        policy_kwargs=LQR_POLICY,
+    )
+    half_widths = model.policy.action_half_width[:, None]
+    model.policy.theta[:] = (-optimum / half_widths).ravel()
+    model.learn(10 * env.spec.max_episode_steps)
+    if model.maximiser is None:
+        return float("inf")  # the fit was not concave: no maximiser
+    return relative_gain_error(-(half_widths * model.maximiser.reshape(optimum.shape)), optimum)
+
+
+def critic_actions_returns(env_id: str, budget: int, critic_actions: str, seed: int) -> float:
+    """:return: NDPG's mean return over 20 deterministic episodes with ``critic_actions``"""
+    return final_returns(env_id, budget, {"critic_actions": critic_actions}, seed)[0]
+
+
 def _mean_and_ci(values: list[float]) -> str:
     array = np.asarray(values)
     return f"{array.mean():.3f} ± {1.96 * array.std(ddof=1) / np.sqrt(len(array)):.3f}"
@@ -209,11 +259,33 @@ def print_exploration_returns(pool: concurrent.futures.Executor) -> None:
             print(f"{env_id:<25} {label:<24} {_mean_and_ci(returns)}  min {min(returns):.1f}")
 
 
+def print_critic_actions(pool: concurrent.futures.Executor) -> None:
+    print("6. The critic's actions, executed (clipped to the box; the default) or the draws")
+    print("LQR4D-v0 at K*: relative error of one fit's maximiser (10 trials), 12 seeds: median, max")
+    for sigma in (0.1, 0.2, 0.4, 0.6):
+        cells = []
+        for critic_actions in ("executed", "behaviour"):
+            errors = 100 * np.array(list(pool.map(maximiser_error, [sigma] * 12, [critic_actions] * 12, range(12))))
+            cells.append(f"{critic_actions} {np.median(errors):6.2f}% {errors.max():6.2f}%")
+        print(f"σ = {sigma:<4} " + "   ".join(cells))
+    print("NDPG, mean return of 20 deterministic episodes (mean ± 95 % CI, min), paired by seed")
+    for env_id, budget, n_seeds in (("InvertedPendulum-v5", 20_000, 10), ("Swimmer-v5", 50_000, 20)):
+        returns = {}
+        for critic_actions in ("executed", "behaviour"):
+            n = n_seeds
+            returns[critic_actions] = np.array(
+                list(pool.map(critic_actions_returns, [env_id] * n, [budget] * n, [critic_actions] * n, range(n)))
+            )
+            values = returns[critic_actions]
+            print(f"{env_id:<20} {critic_actions:<10} {_mean_and_ci(list(values))}  min {values.min():.1f}")
+        print(f"{env_id:<20} executed - behaviour: {_mean_and_ci(list(returns['executed'] - returns['behaviour']))}")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--seeds", type=int, default=6, help="seeds of parts 3 and 4 (part 1 runs 12, part 2 25)")
     parser.add_argument("--workers", type=int, default=2)
-    parser.add_argument("--parts", default="1,2,3,4,5", help="which tables to print, e.g. 1,3")
+    parser.add_argument("--parts", default="1,2,3,4,5,6", help="which tables to print, e.g. 1,3")
     args = parser.parse_args()
     parts = {int(part) for part in args.parts.split(",")}
     seeds = range(args.seeds)
@@ -224,6 +296,7 @@ def main() -> None:
             (3, lambda: print_lqr_gain_errors(pool, seeds)),
             (4, lambda: print_pendulum_returns(pool, seeds)),
             (5, lambda: print_exploration_returns(pool)),
+            (6, lambda: print_critic_actions(pool)),
         ):
             if part in parts:
                 table()

@@ -10,7 +10,7 @@ import pytest
 from stable_baselines3.common.logger import configure
 
 import sb3_dpg  # noqa: F401  (registers the MDPs)
-from sb3_dpg import DPG, NDPG, SPG
+from sb3_dpg import ADPG, ANDPG, DPG, NDPG, SPG
 from sb3_dpg.common.exploration import (
     EXPLORATION_RULES,
     AnnealedExploration,
@@ -382,6 +382,79 @@ def test_a_window_with_forgetting_is_refused_with_the_way_out() -> None:
         NDPG("ToyMDP-v0", critic_window=5, critic_forgetting=0.9)
     with pytest.raises(ValueError, match="critic_window"):
         NDPG("ToyMDP-v0", critic_window=0)
+
+
+class _LastFit(NDPG):
+    """NDPG that keeps its last critic fit (in the policy's units) for the test to read."""
+
+    def train(self) -> None:
+        super().train()
+        self.last_fit = self._pending_diagnostics[1]
+
+
+@pytest.mark.parametrize("sigma", [0.6, 1.0])
+def test_the_critic_on_executed_actions_is_unbiased_where_the_box_clips(sigma: float) -> None:
+    # LQR1D at the gain K = 0.3: ∂Q/∂a at a = μ(s) is [2K - 2γP(1 - K)] s, P = (1 + K²)/(1 - γ(1 - K)²), and
+    # Q of the executed action is exactly the critic's model (value, compatible and curvature features). With
+    # σ = 0.6 and 1 half-widths, 12 % and 33 % of the draws leave the box [-5, 5]. Fitted at the executed
+    # actions, the compatible weight is the true slope; fitted at the draws, it is 12-25 % too steep.
+    gamma, gain, half_width = 0.99, 0.3, 5.0
+    value = (1 + gain**2) / (1 - gamma * (1 - gain) ** 2)
+    true_weight = half_width * (2 * gain - 2 * gamma * value * (1 - gain))  # per policy unit of the action
+    ratios = {}
+    for critic_actions in ("executed", "behaviour"):
+        ratios[critic_actions] = []
+        for seed in range(3):
+            model = _LastFit(
+                "LQR1D-v0",
+                seed=seed,
+                behaviour_std=sigma,
+                n_episodes=40,
+                critic_gamma_start=None,
+                gamma=gamma,
+                critic_actions=critic_actions,
+                policy_kwargs=control_lqr_features(),
+            )
+            model.policy.theta[:] = -gain / half_width
+            model.learn(2000)  # one trial: one fit at θ
+            ratios[critic_actions].append(model.last_fit.compatible_weights[0] / true_weight)
+    np.testing.assert_allclose(ratios["executed"], 1.0, atol=0.03)
+    assert min(ratios["behaviour"]) > 1.08
+
+
+def control_lqr_features() -> dict:
+    """:return: the control benchmark's LQR features: linear without bias, quadratic baseline without linear terms"""
+    return dict(
+        features="linear",
+        features_kwargs=dict(bias=False),
+        value_features="quadratic",
+        value_features_kwargs=dict(linear_terms=False),
+    )
+
+
+def test_dpg_fits_the_executed_actions_and_the_thesis_settings_the_draws() -> None:
+    assert DPG("ToyMDP-v0").critic_actions == NDPG("ToyMDP-v0").critic_actions == "executed"
+    for cls in (DPG, NDPG, ADPG, ANDPG):
+        assert cls.thesis_settings["critic_actions"] == "behaviour"
+        assert cls("ToyMDP-v0", **cls.thesis_settings).critic_actions == "behaviour"
+    assert ANDPG("ToyMDP-v0").critic_actions == "behaviour"  # the thesis's critic, with which its step was tuned
+
+
+def test_critic_actions_are_checked_at_construction() -> None:
+    with pytest.raises(ValueError, match="critic_actions must be one of"):
+        NDPG("ToyMDP-v0", critic_actions="clipped")
+    with pytest.raises(ValueError, match=r"score .* critic_actions='behaviour'"):
+        SPG("ToyMDP-v0", critic_actions="executed")
+
+
+def test_the_critics_actions_are_saved_and_older_files_load_with_the_draws(tmp_path) -> None:
+    model = NDPG("ToyMDP-v0", seed=0).learn(100)
+    model.save(tmp_path / "model.zip")
+    assert NDPG.load(tmp_path / "model.zip").critic_actions == "executed"
+    legacy = NDPG("ToyMDP-v0", seed=0, critic_actions="behaviour")
+    del legacy.critic_actions  # a file written before the setting existed
+    legacy.save(tmp_path / "legacy.zip")
+    assert NDPG.load(tmp_path / "legacy.zip").critic_actions == "behaviour"
 
 
 # ------------------------------------------------------------------------------------------ exploration

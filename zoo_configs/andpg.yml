@@ -24,6 +24,7 @@ ToyMDP-v0:
   critic_reward_centering: false
   critic_gamma_start: null
   critic_gamma_fraction: 0.3
+  critic_actions: behaviour
   critic_recursive: false
   on_nonfinite: raise
   log_interval: 10
@@ -53,6 +54,7 @@ ToyMDPNoBlobs-v0:
   critic_reward_centering: false
   critic_gamma_start: null
   critic_gamma_fraction: 0.3
+  critic_actions: behaviour
   critic_recursive: false
   on_nonfinite: raise
   log_interval: 10
@@ -82,6 +84,7 @@ GridWorldMDP-v0:
   critic_reward_centering: false
   critic_gamma_start: null
   critic_gamma_fraction: 0.3
+  critic_actions: behaviour
   critic_recursive: false
   on_nonfinite: raise
   log_interval: 10
@@ -113,6 +116,7 @@ CartPoleMDP-v0:
   critic_reward_centering: false
   critic_gamma_start: null
   critic_gamma_fraction: 0.3
+  critic_actions: behaviour
   critic_recursive: false
   on_nonfinite: raise
   log_interval: 10
@@ -146,6 +150,7 @@ Pendulum-v1:
   critic_reward_centering: false
   critic_gamma_start: null
   critic_gamma_fraction: 0.3
+  critic_actions: behaviour
   critic_recursive: false
   on_nonfinite: raise
   log_interval: 10
@@ -178,6 +183,7 @@ MountainCarContinuous-v0:
   critic_reward_centering: false
   critic_gamma_start: null
   critic_gamma_fraction: 0.3
+  critic_actions: behaviour
   critic_recursive: false
   on_nonfinite: raise
   log_interval: 10

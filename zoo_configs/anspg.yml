@@ -26,6 +26,7 @@ ToyMDP-v0:
   critic_reward_centering: false
   critic_gamma_start: null
   critic_gamma_fraction: 0.3
+  critic_actions: behaviour
   critic_recursive: false
   on_nonfinite: raise
   log_interval: 10
@@ -57,6 +58,7 @@ ToyMDPNoBlobs-v0:
   critic_reward_centering: false
   critic_gamma_start: null
   critic_gamma_fraction: 0.3
+  critic_actions: behaviour
   critic_recursive: false
   on_nonfinite: raise
   log_interval: 10
@@ -88,6 +90,7 @@ GridWorldMDP-v0:
   critic_reward_centering: false
   critic_gamma_start: null
   critic_gamma_fraction: 0.3
+  critic_actions: behaviour
   critic_recursive: false
   on_nonfinite: raise
   log_interval: 10
@@ -120,6 +123,7 @@ CartPoleMDP-v0:
   critic_reward_centering: false
   critic_gamma_start: null
   critic_gamma_fraction: 0.3
+  critic_actions: behaviour
   critic_recursive: false
   on_nonfinite: raise
   log_interval: 10
@@ -155,6 +159,7 @@ Pendulum-v1:
   critic_reward_centering: false
   critic_gamma_start: null
   critic_gamma_fraction: 0.3
+  critic_actions: behaviour
   critic_recursive: false
   on_nonfinite: raise
   log_interval: 10
@@ -189,6 +194,7 @@ MountainCarContinuous-v0:
   critic_reward_centering: false
   critic_gamma_start: null
   critic_gamma_fraction: 0.3
+  critic_actions: behaviour
   critic_recursive: false
   on_nonfinite: raise
   log_interval: 10

@@ -1,7 +1,8 @@
 # RL Baselines3 Zoo hyperparameters of sb3-dpg's DPG (sb3_dpg.DPG), one entry per env id.
 # Every constructor argument is spelled out. The learning rule is the same for every env -- the class's
 # defaults: the trust-region step in action space, a critic refitted on the last 10 trials with centred
-# rewards whose discount grows from 0.95 to gamma over the first 30 % of the run, exploration annealed
+# rewards whose discount grows from 0.95 to gamma over the first 30 % of the run and which fits Q at the
+# executed actions (critic_actions: executed), exploration annealed
 # from σ = 0.4 to 0.1 over the first half but kept as wide as half the distance the critic sees to its
 # maximum (behaviour_std: adaptive); only the features and the budgets differ.
 # The learning curve (the greedy discounted return) is the callback entry, as rl-zoo attaches callbacks.
@@ -29,6 +30,7 @@ ToyMDP-v0:
   critic_reward_centering: true
   critic_gamma_start: 0.95
   critic_gamma_fraction: 0.3
+  critic_actions: executed
   behaviour_std_kwargs: null
   callback:
     - sb3_dpg.common.callbacks.GreedyEvalCallback:
@@ -57,6 +59,7 @@ ToyMDPNoBlobs-v0:
   critic_reward_centering: true
   critic_gamma_start: 0.95
   critic_gamma_fraction: 0.3
+  critic_actions: executed
   behaviour_std_kwargs: null
   callback:
     - sb3_dpg.common.callbacks.GreedyEvalCallback:
@@ -85,6 +88,7 @@ GridWorldMDP-v0:
   critic_reward_centering: true
   critic_gamma_start: 0.95
   critic_gamma_fraction: 0.3
+  critic_actions: executed
   behaviour_std_kwargs: null
   callback:
     - sb3_dpg.common.callbacks.GreedyEvalCallback:
@@ -113,6 +117,7 @@ CartPoleMDP-v0:
   critic_reward_centering: true
   critic_gamma_start: 0.95
   critic_gamma_fraction: 0.3
+  critic_actions: executed
   behaviour_std_kwargs: null
   callback:
     - sb3_dpg.common.callbacks.GreedyEvalCallback:
@@ -144,6 +149,7 @@ Pendulum-v1:
   critic_reward_centering: true
   critic_gamma_start: 0.95
   critic_gamma_fraction: 0.3
+  critic_actions: executed
   behaviour_std_kwargs: null
   callback:
     - sb3_dpg.common.callbacks.GreedyEvalCallback:
@@ -172,6 +178,7 @@ MountainCarContinuous-v0:
   critic_reward_centering: true
   critic_gamma_start: 0.95
   critic_gamma_fraction: 0.3
+  critic_actions: executed
   behaviour_std_kwargs: null
   callback:
     - sb3_dpg.common.callbacks.GreedyEvalCallback:

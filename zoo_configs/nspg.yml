@@ -30,6 +30,7 @@ ToyMDP-v0:
   critic_reward_centering: true
   critic_gamma_start: 0.95
   critic_gamma_fraction: 0.3
+  critic_actions: behaviour
   callback:
     - sb3_dpg.common.callbacks.GreedyEvalCallback:
         eval_freq: 1
@@ -60,6 +61,7 @@ ToyMDPNoBlobs-v0:
   critic_reward_centering: true
   critic_gamma_start: 0.95
   critic_gamma_fraction: 0.3
+  critic_actions: behaviour
   callback:
     - sb3_dpg.common.callbacks.GreedyEvalCallback:
         eval_freq: 1
@@ -90,6 +92,7 @@ GridWorldMDP-v0:
   critic_reward_centering: true
   critic_gamma_start: 0.95
   critic_gamma_fraction: 0.3
+  critic_actions: behaviour
   callback:
     - sb3_dpg.common.callbacks.GreedyEvalCallback:
         eval_freq: 1
@@ -120,6 +123,7 @@ CartPoleMDP-v0:
   critic_reward_centering: true
   critic_gamma_start: 0.95
   critic_gamma_fraction: 0.3
+  critic_actions: behaviour
   callback:
     - sb3_dpg.common.callbacks.GreedyEvalCallback:
         eval_freq: 1
@@ -153,6 +157,7 @@ Pendulum-v1:
   critic_reward_centering: true
   critic_gamma_start: 0.95
   critic_gamma_fraction: 0.3
+  critic_actions: behaviour
   callback:
     - sb3_dpg.common.callbacks.GreedyEvalCallback:
         eval_freq: 10
@@ -183,6 +188,7 @@ MountainCarContinuous-v0:
   critic_reward_centering: true
   critic_gamma_start: 0.95
   critic_gamma_fraction: 0.3
+  critic_actions: behaviour
   callback:
     - sb3_dpg.common.callbacks.GreedyEvalCallback:
         eval_freq: 10

@@ -42,6 +42,8 @@ from sb3_dpg.common.step_rules import (
 SelfLinearPolicyGradient = TypeVar("SelfLinearPolicyGradient", bound="LinearPolicyGradient")
 
 DIRECTIONS = ("vanilla", "natural")
+#: What the critic's action features are built from (see ``critic_actions``).
+CRITIC_ACTIONS = ("behaviour", "executed")
 
 #: The learning-rule defaults of DPG, NDPG (and, for the step and the critic, SPG, NSPG), the same for
 #: every task: a step measured in action space, exploration annealed over the run but kept as wide as
@@ -148,6 +150,8 @@ def _legacy_attributes(path: str | pathlib.Path | io.BufferedIOBase) -> dict[str
         legacy.update(critic_window=1, critic_reward_centering=False)
     if "critic_gamma_start" not in data:
         legacy.update(critic_gamma_start=None, critic_gamma_fraction=0.3, planned_trials=None)
+    if "critic_actions" not in data:
+        legacy.update(critic_actions="behaviour")
     if "exploration" not in data:
         behaviour_std = data.get("behaviour_std")
         exploration = None if behaviour_std is None else make_exploration(behaviour_std)
@@ -214,6 +218,12 @@ class LinearPolicyGradient(BaseAlgorithm):
         ``None`` (default) fits with ``gamma`` throughout, without the guard; a ``γ₀ >= gamma`` has no effect
     :param critic_gamma_fraction: the share of the planned trials, in (0, 1], over which the critic's
         horizon grows
+    :param critic_actions: the actions the critic's action features are built from: ``"behaviour"``
+        (default), the behaviour policy's draws as sampled, or ``"executed"``, the actions the env
+        received, clipped to the policy's box ``[-1, 1]^m`` (what SB3's TD3 stores in its replay buffer).
+        ``Q`` is a function of the executed action, flat beyond the box: a draw outside it is a sample
+        of ``Q`` at the edge, and fitting it at the draw biases the critic's slope towards zero wherever
+        the box clips (a stochastic gradient needs the draw itself, the argument of its score function)
     :param on_nonfinite: ``"raise"`` (default) or ``"skip"`` a trial whose data is not finite
     :param log_interval: default number of trials between logger dumps in ``learn``
     :param stats_window_size: window of the ``rollout/`` episode statistics
@@ -259,6 +269,7 @@ class LinearPolicyGradient(BaseAlgorithm):
         critic_reward_centering: bool = False,
         critic_gamma_start: float | None = None,
         critic_gamma_fraction: float = 0.3,
+        critic_actions: str = "behaviour",
         on_nonfinite: str = "raise",
         log_interval: int = 10,
         stats_window_size: int = 100,
@@ -339,6 +350,14 @@ class LinearPolicyGradient(BaseAlgorithm):
             )
         self.critic_gamma_start = None if critic_gamma_start is None else float(critic_gamma_start)
         self.critic_gamma_fraction = float(critic_gamma_fraction)
+        if critic_actions not in CRITIC_ACTIONS:
+            raise ValueError(f"critic_actions must be one of {CRITIC_ACTIONS}, got {critic_actions!r}")
+        if critic_actions == "executed" and self.gradient_estimator == "stochastic":
+            raise ValueError(
+                f"{type(self).__name__}'s compatible features are the score ∇log π(a|s) of the sampled action, which "
+                "clipping would break: use critic_actions='behaviour' (critic_actions='executed' is for DPG)"
+            )
+        self.critic_actions = critic_actions
         self.critic_horizon_scale = 1.0
         self.planned_trials: int | None = None
         self.on_nonfinite = on_nonfinite
@@ -632,6 +651,8 @@ class LinearPolicyGradient(BaseAlgorithm):
         batch = self._trial_buffer.batch(self.policy.value_features)
         if not self._check_finite(batch):
             return
+        if self.critic_actions == "executed":
+            batch = dataclasses.replace(batch, actions=np.clip(batch.actions, -1.0, 1.0))
         policy = self.policy
         policy.critic.gamma = self.critic_gamma
         policy.critic.start_batch()

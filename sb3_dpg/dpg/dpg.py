@@ -9,9 +9,11 @@ from stable_baselines3.common.policies import BasePolicy
 from sb3_dpg.common.base_class import SHARED_DEFAULTS, THESIS_CRITIC, LinearPolicyGradient
 from sb3_dpg.dpg.policies import LinearDeterministicPolicy
 
+#: The thesis's critic, which fits the behaviour policy's draws as sampled, also where the box clips them.
+_THESIS_CRITIC: dict[str, Any] = {**THESIS_CRITIC, "critic_actions": "behaviour"}
 #: The adaptive classes are the thesis's Matsubara step (its ``c`` is in units of the return): they keep
 #: the thesis's exploration and critic, with which that step was tuned.
-_ADAPTIVE_DEFAULTS: dict[str, Any] = {"behaviour_std": 0.4, **THESIS_CRITIC}
+_ADAPTIVE_DEFAULTS: dict[str, Any] = {"behaviour_std": 0.4, **_THESIS_CRITIC}
 
 
 class DPG(LinearPolicyGradient):
@@ -28,8 +30,9 @@ class DPG(LinearPolicyGradient):
     steps averaged over the second half of the run), exploration annealed from σ = 0.4 to 0.1 over the
     first half but kept as wide as half the distance the critic sees to its maximum (``"adaptive"``),
     and a critic refitted on the last 10 trials with centred rewards, whose discount grows from 0.95
-    to ``gamma`` over the first 30 %. ``thesis_settings`` holds the settings of the
-    thesis's reproduction (decay ``a/(t+b)``, σ = 0.4, forgetting 0.9), which its figure recipes pin.
+    to ``gamma`` over the first 30 %, and which fits ``Q`` at the actions the env executed (clipped to
+    the box). ``thesis_settings`` holds the settings of the thesis's reproduction (decay ``a/(t+b)``,
+    σ = 0.4, forgetting 0.9, the draws as sampled), which its figure recipes pin.
 
     :param policy: ``"LinearPolicy"`` (:class:`LinearDeterministicPolicy`), or the env
     :param env: the environment or its id
@@ -44,6 +47,8 @@ class DPG(LinearPolicyGradient):
     :param critic_reward_centering: fit the critic to centred rewards
     :param critic_gamma_start: the critic's first discount, from which its horizon grows to ``gamma``'s
         over the first 30 % of the run (``None``: ``gamma`` throughout)
+    :param critic_actions: ``"executed"`` (default): the critic fits the actions the env received,
+        clipped to the box; ``"behaviour"``: the draws as sampled (the thesis's)
     :param kwargs: see :class:`~sb3_dpg.common.base_class.LinearPolicyGradient`
     """
 
@@ -51,7 +56,7 @@ class DPG(LinearPolicyGradient):
     gradient_estimator: ClassVar[str] = "deterministic"
     default_step_rule: ClassVar[str] = SHARED_DEFAULTS["step_rule"]
     default_decay: ClassVar[dict[str, float]] = {"a": 5.0, "b": 50.0}
-    thesis_settings: ClassVar[dict[str, Any]] = {"step_rule": "decay", "behaviour_std": 0.4, **THESIS_CRITIC}
+    thesis_settings: ClassVar[dict[str, Any]] = {"step_rule": "decay", "behaviour_std": 0.4, **_THESIS_CRITIC}
 
     def __init__(
         self,
@@ -66,6 +71,7 @@ class DPG(LinearPolicyGradient):
         critic_forgetting: float = SHARED_DEFAULTS["critic_forgetting"],
         critic_reward_centering: bool = SHARED_DEFAULTS["critic_reward_centering"],
         critic_gamma_start: float | None = SHARED_DEFAULTS["critic_gamma_start"],
+        critic_actions: str = "executed",
         **kwargs: Any,
     ) -> None:
         if behaviour_std is None:
@@ -82,6 +88,7 @@ class DPG(LinearPolicyGradient):
             critic_forgetting=critic_forgetting,
             critic_reward_centering=critic_reward_centering,
             critic_gamma_start=critic_gamma_start,
+            critic_actions=critic_actions,
             **kwargs,
         )
 
@@ -105,7 +112,7 @@ class ADPG(DPG):
     """
 
     default_step_rule: ClassVar[str] = "adaptive"
-    thesis_settings: ClassVar[dict[str, Any]] = {"step_rule": "adaptive", "behaviour_std": 0.4, **THESIS_CRITIC}
+    thesis_settings: ClassVar[dict[str, Any]] = {"step_rule": "adaptive", **_ADAPTIVE_DEFAULTS}
 
     def __init__(
         self,
@@ -117,6 +124,7 @@ class ADPG(DPG):
         critic_forgetting: float = 0.9,
         critic_reward_centering: bool = False,
         critic_gamma_start: float | None = None,
+        critic_actions: str = "behaviour",
         **kwargs: Any,
     ) -> None:
         super().__init__(
@@ -128,6 +136,7 @@ class ADPG(DPG):
             critic_forgetting=critic_forgetting,
             critic_reward_centering=critic_reward_centering,
             critic_gamma_start=critic_gamma_start,
+            critic_actions=critic_actions,
             **kwargs,
         )
 
@@ -152,6 +161,7 @@ class ANDPG(DPG):
         critic_forgetting: float = 0.9,
         critic_reward_centering: bool = False,
         critic_gamma_start: float | None = None,
+        critic_actions: str = "behaviour",
         **kwargs: Any,
     ) -> None:
         super().__init__(
@@ -164,5 +174,6 @@ class ANDPG(DPG):
             critic_forgetting=critic_forgetting,
             critic_reward_centering=critic_reward_centering,
             critic_gamma_start=critic_gamma_start,
+            critic_actions=critic_actions,
             **kwargs,
         )
