@@ -24,13 +24,11 @@ The evidence behind the pieces of the shared learning rule, printed as tables.
    and against a fixed white σ = 0.4: NDPG on Swimmer-v5 (50k steps, 10 seeds; the benchmark's linear features) and
    on MountainCarContinuous-v0 (50k steps, 8 seeds; 5 RBF centres per dimension), the mean return over
    20 deterministic episodes.
-6. **The critic's actions and instruments** (``critic_actions``, ``critic_instruments``): on ``LQR4D-v0``
-   held at the Riccati gain ``K*``, the relative error of the maximiser of one critic fit (10 trials of
-   data, the Newton step's target) with the executed actions (the default) and with the draws, for
-   σ = 0.1 … 0.6 (12 seeds); and NDPG's mean return over 20 deterministic episodes with the defaults,
-   with LSTD's own instruments, and with the draws and LSTD's own instruments (the critic before
-   either), on InvertedPendulum-v5 (20k steps, 10 seeds) and Swimmer-v5 (50k steps, 20 seeds), paired
-   by seed.
+6. **The critic's actions** (``critic_actions``): on ``LQR4D-v0`` held at the Riccati gain ``K*``, the
+   relative error of the maximiser of one critic fit (10 trials of data, the Newton step's target) with
+   the executed actions (the default) and with the draws, for σ = 0.1 … 0.6 (12 seeds); and NDPG's mean
+   return over 20 deterministic episodes with each, on InvertedPendulum-v5 (20k steps, 10 seeds) and
+   Swimmer-v5 (50k steps, 20 seeds), paired by seed.
 
 About 15 minutes on 2 cores; needs the ``bench`` extra, as ``benchmarks/control.py`` does, whose
 task definitions (feature maps, the LQRs' γ) it reuses.
@@ -188,17 +186,9 @@ def maximiser_error(sigma: float, critic_actions: str, seed: int) -> float:
     return relative_gain_error(-(half_widths * model.maximiser.reshape(optimum.shape)), optimum)
 
 
-#: The critic's settings of part 6: the defaults, then each piece taken back in turn.
-CRITIC_VARIANTS = (
-    ({}, "defaults"),
-    ({"critic_instruments": "features"}, "instruments: features"),
-    ({"critic_actions": "behaviour", "critic_instruments": "features"}, "draws, features"),
-)
-
-
-def critic_variant_return(env_id: str, budget: int, kwargs: dict[str, Any], seed: int) -> float:
-    """:return: NDPG's mean return over 20 deterministic episodes with the critic settings ``kwargs``"""
-    return final_returns(env_id, budget, kwargs, seed)[0]
+def critic_actions_returns(env_id: str, budget: int, critic_actions: str, seed: int) -> float:
+    """:return: NDPG's mean return over 20 deterministic episodes with ``critic_actions``"""
+    return final_returns(env_id, budget, {"critic_actions": critic_actions}, seed)[0]
 
 
 def _mean_and_ci(values: list[float]) -> str:
@@ -270,24 +260,25 @@ def print_exploration_returns(pool: concurrent.futures.Executor) -> None:
 
 
 def print_critic_actions(pool: concurrent.futures.Executor) -> None:
-    print("6. The critic's actions and instruments")
-    print("LQR4D-v0 at K*, white noise: relative error of one fit's maximiser (10 trials), 12 seeds: median, max")
+    print("6. The critic's actions, executed (clipped to the box; the default) or the draws")
+    print("LQR4D-v0 at K*: relative error of one fit's maximiser (10 trials), 12 seeds: median, max")
     for sigma in (0.1, 0.2, 0.4, 0.6):
         cells = []
         for critic_actions in ("executed", "behaviour"):
             errors = 100 * np.array(list(pool.map(maximiser_error, [sigma] * 12, [critic_actions] * 12, range(12))))
             cells.append(f"{critic_actions} {np.median(errors):6.2f}% {errors.max():6.2f}%")
         print(f"σ = {sigma:<4} " + "   ".join(cells))
-    print("NDPG, mean return of 20 deterministic episodes (mean ± 95 % CI, min; differences paired by seed)")
+    print("NDPG, mean return of 20 deterministic episodes (mean ± 95 % CI, min), paired by seed")
     for env_id, budget, n_seeds in (("InvertedPendulum-v5", 20_000, 10), ("Swimmer-v5", 50_000, 20)):
         returns = {}
-        for kwargs, label in CRITIC_VARIANTS:
+        for critic_actions in ("executed", "behaviour"):
             n = n_seeds
-            returns[label] = values = np.array(
-                list(pool.map(critic_variant_return, [env_id] * n, [budget] * n, [kwargs] * n, range(n)))
+            returns[critic_actions] = np.array(
+                list(pool.map(critic_actions_returns, [env_id] * n, [budget] * n, [critic_actions] * n, range(n)))
             )
-            paired = "" if label == "defaults" else f"  defaults - this: {_mean_and_ci(list(returns['defaults'] - values))}"
-            print(f"{env_id:<20} {label:<22} {_mean_and_ci(list(values))}  min {values.min():.1f}{paired}")
+            values = returns[critic_actions]
+            print(f"{env_id:<20} {critic_actions:<10} {_mean_and_ci(list(values))}  min {values.min():.1f}")
+        print(f"{env_id:<20} executed - behaviour: {_mean_and_ci(list(returns['executed'] - returns['behaviour']))}")
 
 
 def main() -> None:

@@ -422,42 +422,6 @@ def test_the_critic_on_executed_actions_is_unbiased_where_the_box_clips(sigma: f
     assert min(ratios["behaviour"]) > 1.08
 
 
-def test_the_noises_fresh_draws_instrument_the_critic_against_correlated_noise() -> None:
-    # LQR1D with γ = 0: Q = -s² - a² is the reward, ∂Q/∂u at the mean is 10K s per policy unit u = a/5. A
-    # linear baseline misses the -(1 + K²)s² of the state, and correlated noise (ρ = 0.9) moved s_t as it
-    # moves a_t - μ(s_t): with the offsets as their own instruments the weight has the wrong sign; the
-    # fresh draws are independent of s_t, and the weight is the slope again, up to its larger noise.
-    gain = 0.3
-    ratios: dict[str, list[float]] = {}
-    for instruments in ("features", "innovations"):
-        ratios[instruments] = []
-        for seed in range(3):
-            model = _LastFit(
-                "LQR1D-v0",
-                seed=seed,
-                behaviour_std=0.3,
-                behaviour_std_kwargs=dict(correlation=0.9),
-                n_episodes=100,
-                gamma=0.0,
-                critic_gamma_start=None,
-                critic_instruments=instruments,
-                policy_kwargs=dict(features="linear", features_kwargs=dict(bias=False), value_features="linear"),
-            )
-            model.policy.theta[:] = -gain / 5.0
-            model.learn(5000)
-            ratios[instruments].append(model.last_fit.compatible_weights[0] / (10 * gain))
-    assert max(ratios["features"]) < -3.0
-    assert min(ratios["innovations"]) > 0.0 and abs(np.mean(ratios["innovations"]) - 1.0) < 0.6
-
-
-def test_with_white_noise_and_one_trial_the_innovations_are_the_features() -> None:
-    # The behaviour mean was μ_θ(s) at collection, one row at a time: equal to the batch's μ_θ(s) up to rounding.
-    kwargs = dict(seed=0, behaviour_std=0.3, critic_window=1, critic_gamma_start=None)
-    plain = NDPG("ToyMDP-v0", critic_instruments="features", **kwargs).learn(400)
-    instrumented = NDPG("ToyMDP-v0", critic_instruments="innovations", **kwargs).learn(400)
-    np.testing.assert_allclose(instrumented.policy.theta, plain.policy.theta, rtol=1e-9, atol=1e-12)
-
-
 def control_lqr_features() -> dict:
     """:return: the control benchmark's LQR features: linear without bias, quadratic baseline without linear terms"""
     return dict(
@@ -469,37 +433,28 @@ def control_lqr_features() -> dict:
 
 
 def test_dpg_fits_the_executed_actions_and_the_thesis_settings_the_draws() -> None:
-    for model in (DPG("ToyMDP-v0"), NDPG("ToyMDP-v0")):
-        assert (model.critic_actions, model.critic_instruments) == ("executed", "innovations")
+    assert DPG("ToyMDP-v0").critic_actions == NDPG("ToyMDP-v0").critic_actions == "executed"
     for cls in (DPG, NDPG, ADPG, ANDPG):
-        assert (cls.thesis_settings["critic_actions"], cls.thesis_settings["critic_instruments"]) == ("behaviour", "features")
-        model = cls("ToyMDP-v0", **cls.thesis_settings)
-        assert (model.critic_actions, model.critic_instruments) == ("behaviour", "features")
-    model = ANDPG("ToyMDP-v0")  # the thesis's critic, with which its step was tuned
-    assert (model.critic_actions, model.critic_instruments) == ("behaviour", "features")
+        assert cls.thesis_settings["critic_actions"] == "behaviour"
+        assert cls("ToyMDP-v0", **cls.thesis_settings).critic_actions == "behaviour"
+    assert ANDPG("ToyMDP-v0").critic_actions == "behaviour"  # the thesis's critic, with which its step was tuned
 
 
-def test_critic_actions_and_instruments_are_checked_at_construction() -> None:
+def test_critic_actions_are_checked_at_construction() -> None:
     with pytest.raises(ValueError, match="critic_actions must be one of"):
         NDPG("ToyMDP-v0", critic_actions="clipped")
     with pytest.raises(ValueError, match=r"score .* critic_actions='behaviour'"):
         SPG("ToyMDP-v0", critic_actions="executed")
-    with pytest.raises(ValueError, match="critic_instruments must be one of"):
-        NDPG("ToyMDP-v0", critic_instruments="noise")
-    with pytest.raises(ValueError, match=r"importance weights: use critic_instruments='features'"):
-        SPG("ToyMDP-v0", critic_instruments="innovations")
 
 
-def test_the_critics_settings_are_saved_and_older_files_load_with_the_thesis_ones(tmp_path) -> None:
+def test_the_critics_actions_are_saved_and_older_files_load_with_the_draws(tmp_path) -> None:
     model = NDPG("ToyMDP-v0", seed=0).learn(100)
     model.save(tmp_path / "model.zip")
-    loaded = NDPG.load(tmp_path / "model.zip")
-    assert (loaded.critic_actions, loaded.critic_instruments) == ("executed", "innovations")
-    legacy = NDPG("ToyMDP-v0", seed=0, critic_actions="behaviour", critic_instruments="features")
-    del legacy.critic_actions, legacy.critic_instruments  # a file written before the settings existed
+    assert NDPG.load(tmp_path / "model.zip").critic_actions == "executed"
+    legacy = NDPG("ToyMDP-v0", seed=0, critic_actions="behaviour")
+    del legacy.critic_actions  # a file written before the setting existed
     legacy.save(tmp_path / "legacy.zip")
-    loaded = NDPG.load(tmp_path / "legacy.zip")
-    assert (loaded.critic_actions, loaded.critic_instruments) == ("behaviour", "features")
+    assert NDPG.load(tmp_path / "legacy.zip").critic_actions == "behaviour"
 
 
 # ------------------------------------------------------------------------------------------ exploration

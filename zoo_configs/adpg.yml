@@ -25,7 +25,6 @@ ToyMDP-v0:
   critic_gamma_start: null
   critic_gamma_fraction: 0.3
   critic_actions: behaviour
-  critic_instruments: features
   critic_recursive: false
   on_nonfinite: raise
   log_interval: 10
@@ -56,7 +55,6 @@ ToyMDPNoBlobs-v0:
   critic_gamma_start: null
   critic_gamma_fraction: 0.3
   critic_actions: behaviour
-  critic_instruments: features
   critic_recursive: false
   on_nonfinite: raise
   log_interval: 10
@@ -87,7 +85,6 @@ GridWorldMDP-v0:
   critic_gamma_start: null
   critic_gamma_fraction: 0.3
   critic_actions: behaviour
-  critic_instruments: features
   critic_recursive: false
   on_nonfinite: raise
   log_interval: 10
@@ -119,7 +116,6 @@ CartPoleMDP-v0:
   critic_gamma_start: null
   critic_gamma_fraction: 0.3
   critic_actions: behaviour
-  critic_instruments: features
   critic_recursive: false
   on_nonfinite: raise
   log_interval: 10
@@ -154,7 +150,6 @@ Pendulum-v1:
   critic_gamma_start: null
   critic_gamma_fraction: 0.3
   critic_actions: behaviour
-  critic_instruments: features
   critic_recursive: false
   on_nonfinite: raise
   log_interval: 10
@@ -188,7 +183,6 @@ MountainCarContinuous-v0:
   critic_gamma_start: null
   critic_gamma_fraction: 0.3
   critic_actions: behaviour
-  critic_instruments: features
   critic_recursive: false
   on_nonfinite: raise
   log_interval: 10

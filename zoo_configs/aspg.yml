@@ -27,7 +27,6 @@ ToyMDP-v0:
   critic_gamma_start: null
   critic_gamma_fraction: 0.3
   critic_actions: behaviour
-  critic_instruments: features
   critic_recursive: false
   on_nonfinite: raise
   log_interval: 10
@@ -60,7 +59,6 @@ ToyMDPNoBlobs-v0:
   critic_gamma_start: null
   critic_gamma_fraction: 0.3
   critic_actions: behaviour
-  critic_instruments: features
   critic_recursive: false
   on_nonfinite: raise
   log_interval: 10
@@ -93,7 +91,6 @@ GridWorldMDP-v0:
   critic_gamma_start: null
   critic_gamma_fraction: 0.3
   critic_actions: behaviour
-  critic_instruments: features
   critic_recursive: false
   on_nonfinite: raise
   log_interval: 10
@@ -127,7 +124,6 @@ CartPoleMDP-v0:
   critic_gamma_start: null
   critic_gamma_fraction: 0.3
   critic_actions: behaviour
-  critic_instruments: features
   critic_recursive: false
   on_nonfinite: raise
   log_interval: 10
@@ -164,7 +160,6 @@ Pendulum-v1:
   critic_gamma_start: null
   critic_gamma_fraction: 0.3
   critic_actions: behaviour
-  critic_instruments: features
   critic_recursive: false
   on_nonfinite: raise
   log_interval: 10
@@ -200,7 +195,6 @@ MountainCarContinuous-v0:
   critic_gamma_start: null
   critic_gamma_fraction: 0.3
   critic_actions: behaviour
-  critic_instruments: features
   critic_recursive: false
   on_nonfinite: raise
   log_interval: 10

@@ -31,7 +31,6 @@ ToyMDP-v0:
   critic_gamma_start: 0.95
   critic_gamma_fraction: 0.3
   critic_actions: executed
-  critic_instruments: innovations
   behaviour_std_kwargs: null
   callback:
     - sb3_dpg.common.callbacks.GreedyEvalCallback:
@@ -61,7 +60,6 @@ ToyMDPNoBlobs-v0:
   critic_gamma_start: 0.95
   critic_gamma_fraction: 0.3
   critic_actions: executed
-  critic_instruments: innovations
   behaviour_std_kwargs: null
   callback:
     - sb3_dpg.common.callbacks.GreedyEvalCallback:
@@ -91,7 +89,6 @@ GridWorldMDP-v0:
   critic_gamma_start: 0.95
   critic_gamma_fraction: 0.3
   critic_actions: executed
-  critic_instruments: innovations
   behaviour_std_kwargs: null
   callback:
     - sb3_dpg.common.callbacks.GreedyEvalCallback:
@@ -121,7 +118,6 @@ CartPoleMDP-v0:
   critic_gamma_start: 0.95
   critic_gamma_fraction: 0.3
   critic_actions: executed
-  critic_instruments: innovations
   behaviour_std_kwargs: null
   callback:
     - sb3_dpg.common.callbacks.GreedyEvalCallback:
@@ -154,7 +150,6 @@ Pendulum-v1:
   critic_gamma_start: 0.95
   critic_gamma_fraction: 0.3
   critic_actions: executed
-  critic_instruments: innovations
   behaviour_std_kwargs: null
   callback:
     - sb3_dpg.common.callbacks.GreedyEvalCallback:
@@ -184,7 +179,6 @@ MountainCarContinuous-v0:
   critic_gamma_start: 0.95
   critic_gamma_fraction: 0.3
   critic_actions: executed
-  critic_instruments: innovations
   behaviour_std_kwargs: null
   callback:
     - sb3_dpg.common.callbacks.GreedyEvalCallback:

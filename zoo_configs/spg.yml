@@ -31,7 +31,6 @@ ToyMDP-v0:
   critic_gamma_start: 0.95
   critic_gamma_fraction: 0.3
   critic_actions: behaviour
-  critic_instruments: features
   callback:
     - sb3_dpg.common.callbacks.GreedyEvalCallback:
         eval_freq: 1
@@ -63,7 +62,6 @@ ToyMDPNoBlobs-v0:
   critic_gamma_start: 0.95
   critic_gamma_fraction: 0.3
   critic_actions: behaviour
-  critic_instruments: features
   callback:
     - sb3_dpg.common.callbacks.GreedyEvalCallback:
         eval_freq: 1
@@ -95,7 +93,6 @@ GridWorldMDP-v0:
   critic_gamma_start: 0.95
   critic_gamma_fraction: 0.3
   critic_actions: behaviour
-  critic_instruments: features
   callback:
     - sb3_dpg.common.callbacks.GreedyEvalCallback:
         eval_freq: 1
@@ -127,7 +124,6 @@ CartPoleMDP-v0:
   critic_gamma_start: 0.95
   critic_gamma_fraction: 0.3
   critic_actions: behaviour
-  critic_instruments: features
   callback:
     - sb3_dpg.common.callbacks.GreedyEvalCallback:
         eval_freq: 1
@@ -162,7 +158,6 @@ Pendulum-v1:
   critic_gamma_start: 0.95
   critic_gamma_fraction: 0.3
   critic_actions: behaviour
-  critic_instruments: features
   callback:
     - sb3_dpg.common.callbacks.GreedyEvalCallback:
         eval_freq: 10
@@ -194,7 +189,6 @@ MountainCarContinuous-v0:
   critic_gamma_start: 0.95
   critic_gamma_fraction: 0.3
   critic_actions: behaviour
-  critic_instruments: features
   callback:
     - sb3_dpg.common.callbacks.GreedyEvalCallback:
         eval_freq: 10

@@ -44,8 +44,6 @@ SelfLinearPolicyGradient = TypeVar("SelfLinearPolicyGradient", bound="LinearPoli
 DIRECTIONS = ("vanilla", "natural")
 #: What the critic's action features are built from (see ``critic_actions``).
 CRITIC_ACTIONS = ("behaviour", "executed")
-#: The instruments of the critic's action block (see ``critic_instruments``).
-CRITIC_INSTRUMENTS = ("features", "innovations")
 
 #: The learning-rule defaults of DPG, NDPG (and, for the step and the critic, SPG, NSPG), the same for
 #: every task: a step measured in action space, exploration annealed over the run but kept as wide as
@@ -154,8 +152,6 @@ def _legacy_attributes(path: str | pathlib.Path | io.BufferedIOBase) -> dict[str
         legacy.update(critic_gamma_start=None, critic_gamma_fraction=0.3, planned_trials=None)
     if "critic_actions" not in data:
         legacy.update(critic_actions="behaviour")
-    if "critic_instruments" not in data:
-        legacy.update(critic_instruments="features")
     if "exploration" not in data:
         behaviour_std = data.get("behaviour_std")
         exploration = None if behaviour_std is None else make_exploration(behaviour_std)
@@ -228,15 +224,6 @@ class LinearPolicyGradient(BaseAlgorithm):
         ``Q`` is a function of the executed action, flat beyond the box: a draw outside it is a sample
         of ``Q`` at the edge, and fitting it at the draw biases the critic's slope towards zero wherever
         the box clips (a stochastic gradient needs the draw itself, the argument of its score function)
-    :param critic_instruments: the instruments of LSTD-Q's action block (LSTD is an instrumental-variable
-        regression; Bradtke & Barto 1996): ``"features"`` (default), the action features themselves, or
-        ``"innovations"``, the same features of the behaviour noise's fresh draw, ``a_t`` minus the
-        behaviour's mean given the noise so far, recorded when the data were collected. The offset
-        ``a_t - μ_θ(s_t)`` also carries what does not come from the draw: the correlated noise's memory
-        ``ρx_{t-1}``, which moved ``s_t`` too, and, for the window's older trials, ``μ_θold - μ_θ``. Both
-        are functions of the state and its past, so the part of ``Q`` that the baseline features miss
-        leaks into ``w``. The fresh draw is independent of the state: with it as the instrument that
-        part averages out (a deterministic gradient only)
     :param on_nonfinite: ``"raise"`` (default) or ``"skip"`` a trial whose data is not finite
     :param log_interval: default number of trials between logger dumps in ``learn``
     :param stats_window_size: window of the ``rollout/`` episode statistics
@@ -283,7 +270,6 @@ class LinearPolicyGradient(BaseAlgorithm):
         critic_gamma_start: float | None = None,
         critic_gamma_fraction: float = 0.3,
         critic_actions: str = "behaviour",
-        critic_instruments: str = "features",
         on_nonfinite: str = "raise",
         log_interval: int = 10,
         stats_window_size: int = 100,
@@ -372,15 +358,6 @@ class LinearPolicyGradient(BaseAlgorithm):
                 "clipping would break: use critic_actions='behaviour' (critic_actions='executed' is for DPG)"
             )
         self.critic_actions = critic_actions
-        if critic_instruments not in CRITIC_INSTRUMENTS:
-            raise ValueError(f"critic_instruments must be one of {CRITIC_INSTRUMENTS}, got {critic_instruments!r}")
-        if critic_instruments == "innovations" and self.gradient_estimator == "stochastic":
-            raise ValueError(
-                f"{type(self).__name__}'s compatible features are the score of the sampled action, and its "
-                "off-policy data are corrected by importance weights: use critic_instruments='features' "
-                "(critic_instruments='innovations' is for DPG)"
-            )
-        self.critic_instruments = critic_instruments
         self.critic_horizon_scale = 1.0
         self.planned_trials: int | None = None
         self.on_nonfinite = on_nonfinite
@@ -682,7 +659,6 @@ class LinearPolicyGradient(BaseAlgorithm):
         fits = []
         natural = self.direction == "natural"
         batch, behaviour_std = self._critic_data(batch, self.behaviour_scale)
-        instrument_mean = batch.behaviour_mean if self.critic_instruments == "innovations" else None
 
         def estimate_at(theta: np.ndarray) -> DirectionEstimate:
             fit, gradient = policy.fit_critic_deferred(
@@ -694,7 +670,6 @@ class LinearPolicyGradient(BaseAlgorithm):
                 batch.behaviour_mean,
                 behaviour_std,
                 theta=theta,
-                instrument_mean=instrument_mean,
             )
             fits.append(fit)
             geometry = ActionGeometry(batch.phi, policy.mean_actions(batch.phi, theta))

@@ -9,9 +9,8 @@ from stable_baselines3.common.policies import BasePolicy
 from sb3_dpg.common.base_class import SHARED_DEFAULTS, THESIS_CRITIC, LinearPolicyGradient
 from sb3_dpg.dpg.policies import LinearDeterministicPolicy
 
-#: The thesis's critic, which fits the behaviour policy's draws as sampled, also where the box clips them,
-#: with LSTD's own instruments.
-_THESIS_CRITIC: dict[str, Any] = {**THESIS_CRITIC, "critic_actions": "behaviour", "critic_instruments": "features"}
+#: The thesis's critic, which fits the behaviour policy's draws as sampled, also where the box clips them.
+_THESIS_CRITIC: dict[str, Any] = {**THESIS_CRITIC, "critic_actions": "behaviour"}
 #: The adaptive classes are the thesis's Matsubara step (its ``c`` is in units of the return): they keep
 #: the thesis's exploration and critic, with which that step was tuned.
 _ADAPTIVE_DEFAULTS: dict[str, Any] = {"behaviour_std": 0.4, **_THESIS_CRITIC}
@@ -32,9 +31,8 @@ class DPG(LinearPolicyGradient):
     first half but kept as wide as half the distance the critic sees to its maximum (``"adaptive"``),
     and a critic refitted on the last 10 trials with centred rewards, whose discount grows from 0.95
     to ``gamma`` over the first 30 %, and which fits ``Q`` at the actions the env executed (clipped to
-    the box), instrumented by the noise's fresh draws. ``thesis_settings`` holds the settings of the
-    thesis's reproduction (decay ``a/(t+b)``, σ = 0.4, forgetting 0.9, the draws as sampled, LSTD's own
-    instruments), which its figure recipes pin.
+    the box). ``thesis_settings`` holds the settings of the thesis's reproduction (decay ``a/(t+b)``,
+    σ = 0.4, forgetting 0.9, the draws as sampled), which its figure recipes pin.
 
     :param policy: ``"LinearPolicy"`` (:class:`LinearDeterministicPolicy`), or the env
     :param env: the environment or its id
@@ -51,9 +49,6 @@ class DPG(LinearPolicyGradient):
         over the first 30 % of the run (``None``: ``gamma`` throughout)
     :param critic_actions: ``"executed"`` (default): the critic fits the actions the env received,
         clipped to the box; ``"behaviour"``: the draws as sampled (the thesis's)
-    :param critic_instruments: ``"innovations"`` (default): the critic's action block is instrumented by
-        the behaviour noise's fresh draws, which are independent of the state; ``"features"``: by its
-        own features (LSTD's usual instruments, the thesis's)
     :param kwargs: see :class:`~sb3_dpg.common.base_class.LinearPolicyGradient`
     """
 
@@ -77,7 +72,6 @@ class DPG(LinearPolicyGradient):
         critic_reward_centering: bool = SHARED_DEFAULTS["critic_reward_centering"],
         critic_gamma_start: float | None = SHARED_DEFAULTS["critic_gamma_start"],
         critic_actions: str = "executed",
-        critic_instruments: str = "innovations",
         **kwargs: Any,
     ) -> None:
         if behaviour_std is None:
@@ -95,7 +89,6 @@ class DPG(LinearPolicyGradient):
             critic_reward_centering=critic_reward_centering,
             critic_gamma_start=critic_gamma_start,
             critic_actions=critic_actions,
-            critic_instruments=critic_instruments,
             **kwargs,
         )
 
@@ -132,7 +125,6 @@ class ADPG(DPG):
         critic_reward_centering: bool = False,
         critic_gamma_start: float | None = None,
         critic_actions: str = "behaviour",
-        critic_instruments: str = "features",
         **kwargs: Any,
     ) -> None:
         super().__init__(
@@ -145,7 +137,6 @@ class ADPG(DPG):
             critic_reward_centering=critic_reward_centering,
             critic_gamma_start=critic_gamma_start,
             critic_actions=critic_actions,
-            critic_instruments=critic_instruments,
             **kwargs,
         )
 
@@ -171,7 +162,6 @@ class ANDPG(DPG):
         critic_reward_centering: bool = False,
         critic_gamma_start: float | None = None,
         critic_actions: str = "behaviour",
-        critic_instruments: str = "features",
         **kwargs: Any,
     ) -> None:
         super().__init__(
@@ -185,6 +175,5 @@ class ANDPG(DPG):
             critic_reward_centering=critic_reward_centering,
             critic_gamma_start=critic_gamma_start,
             critic_actions=critic_actions,
-            critic_instruments=critic_instruments,
             **kwargs,
         )
