@@ -30,7 +30,7 @@ The evidence behind the pieces of the shared learning rule, printed as tables.
    return over 20 deterministic episodes with each, on InvertedPendulum-v5 (20k steps, 10 seeds) and
    Swimmer-v5 (50k steps, 20 seeds), paired by seed.
 
-About 15 minutes on 2 cores; needs the ``bench`` extra, as ``benchmarks/control.py`` does, whose
+About 30 minutes on 2 cores (part 6 about 7); needs the ``bench`` extra, as ``benchmarks/control.py`` does, whose
 task definitions (feature maps, the LQRs' γ) it reuses.
 """
 

@@ -509,8 +509,8 @@ class TrustRegionStep(StepRule):
         curvature is rarely concave, the Newton step seldom applies, and at a constant radius the
         policy keeps moving by ``ε`` a trial along the critic's noisy directions, and some runs wander off
         (NDPG on Pendulum-v1 with 13 × 13 angle RBF features, 100k steps, 6 seeds, the mean return of
-        200 episodes: -185 ± 29 with the decay alone, -369 ± 198 at a constant radius, two seeds below
-        -680; -159 ± 6 with Kesten's rule too). The radii still sum to infinity (``Σ ε_t = ∞``,
+        200 episodes: -179 ± 35 with the decay alone, -288 ± 218 at a constant radius, one seed at
+        -841; -158 ± 4 with Kesten's rule too). The radii still sum to infinity (``Σ ε_t = ∞``,
         Robbins & Monro 1951), so the policy can travel any distance. ``None``: no time decay
     :param reversal_decay: in the averaging phase, the reversals of the direction after which Kesten's rule
         has halved the radius (default 10), so that a policy the critic's noise moves back and forth stops
