@@ -222,8 +222,9 @@ class LinearPolicyGradient(BaseAlgorithm):
         (default), the behaviour policy's draws as sampled, or ``"executed"``, the actions the env
         received, clipped to the policy's box ``[-1, 1]^m`` (what SB3's TD3 stores in its replay buffer).
         ``Q`` is a function of the executed action, flat beyond the box: a draw outside it is a sample
-        of ``Q`` at the edge, and fitting it at the draw biases the critic's slope towards zero wherever
-        the box clips (a stochastic gradient needs the draw itself, the argument of its score function)
+        of ``Q`` at the edge, and a quadratic model fitted at the draws bends to that kink, so its slope
+        is biased wherever the box clips (too steep on an LQR; the critic page of the docs). A
+        stochastic gradient needs the draw itself, the argument of its score function
     :param on_nonfinite: ``"raise"`` (default) or ``"skip"`` a trial whose data is not finite
     :param log_interval: default number of trials between logger dumps in ``learn``
     :param stats_window_size: window of the ``rollout/`` episode statistics
