@@ -155,7 +155,7 @@ def maximiser_error(sigma: float, critic_actions: str, seed: int) -> float:
     import gymnasium as gym
 
     from sb3_dpg import NDPG
-    from sb3_dpg_envs.lqr import optimal_gain, relative_gain_error
+    from sb3_dpg_envs.lqr import gain_of, optimal_gain, relative_gain_error
 
     class HeldAtItsStart(NDPG):
         """NDPG whose θ stays where it starts; each trial keeps the maximiser of its critic fit."""
@@ -178,17 +178,12 @@ def maximiser_error(sigma: float, critic_actions: str, seed: int) -> float:
         gamma=control.LQR_GAMMA,
         policy_kwargs=LQR_POLICY,
     )
-    half_widths = model.policy.action_half_width[:, None]
-    model.policy.theta[:] = (-optimum / half_widths).ravel()
+    model.policy.theta[:] = (-optimum / model.policy.action_half_width[:, None]).ravel()  # gain_of's inverse
     model.learn(10 * env.spec.max_episode_steps)
     if model.maximiser is None:
         return float("inf")  # the fit was not concave: no maximiser
-    return relative_gain_error(-(half_widths * model.maximiser.reshape(optimum.shape)), optimum)
-
-
-def critic_actions_returns(env_id: str, budget: int, critic_actions: str, seed: int) -> float:
-    """:return: NDPG's mean return over 20 deterministic episodes with ``critic_actions``"""
-    return final_returns(env_id, budget, {"critic_actions": critic_actions}, seed)[0]
+    model.policy.theta[:] = model.maximiser
+    return relative_gain_error(gain_of(model), optimum)
 
 
 def _mean_and_ci(values: list[float]) -> str:
@@ -272,11 +267,9 @@ def print_critic_actions(pool: concurrent.futures.Executor) -> None:
     for env_id, budget, n_seeds in (("InvertedPendulum-v5", 20_000, 10), ("Swimmer-v5", 50_000, 20)):
         returns = {}
         for critic_actions in ("executed", "behaviour"):
-            n = n_seeds
-            returns[critic_actions] = np.array(
-                list(pool.map(critic_actions_returns, [env_id] * n, [budget] * n, [critic_actions] * n, range(n)))
-            )
-            values = returns[critic_actions]
+            kwargs, n = {"critic_actions": critic_actions}, n_seeds
+            results = pool.map(final_returns, [env_id] * n, [budget] * n, [kwargs] * n, range(n))
+            returns[critic_actions] = values = np.array([twenty for twenty, *_ in results])
             print(f"{env_id:<20} {critic_actions:<10} {_mean_and_ci(list(values))}  min {values.min():.1f}")
         print(f"{env_id:<20} executed - behaviour: {_mean_and_ci(list(returns['executed'] - returns['behaviour']))}")
 

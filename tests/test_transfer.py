@@ -23,6 +23,14 @@ from sb3_dpg.common.lstd import LSTDQCritic
 from sb3_dpg.common.step_rules import ActionGeometry, DirectionEstimate, TrustRegionStep, make_step_rule
 from sb3_dpg_envs.wrappers import scale_reward, widen_action_box
 
+#: The control benchmark's LQR features: linear without a bias, a quadratic baseline without linear terms.
+LQR_FEATURES = dict(
+    features="linear",
+    features_kwargs=dict(bias=False),
+    value_features="quadratic",
+    value_features_kwargs=dict(linear_terms=False),
+)
+
 # ------------------------------------------------------------------------------------------ scale
 
 
@@ -339,13 +347,7 @@ def test_the_key_matrix_says_when_the_discounted_value_diverges() -> None:
 
 def _horizon_trace(**kwargs) -> tuple[NDPG, list[float], list[float]]:
     """:return: NDPG on LQR2D-v0 seed 2 after 15k steps, and its critic's discount and horizon factor per trial"""
-    features = dict(
-        features="linear",
-        features_kwargs=dict(bias=False),
-        value_features="quadratic",
-        value_features_kwargs=dict(linear_terms=False),
-    )
-    model = NDPG("LQR2D-v0", seed=2, policy_kwargs=features, **kwargs)
+    model = NDPG("LQR2D-v0", seed=2, policy_kwargs=LQR_FEATURES, **kwargs)
     readings = _read_before_each_train(model, lambda: (model.critic_gamma, model.critic_horizon_scale))
     model.learn(15_000)
     return model, [gamma for gamma, _ in readings], [scale for _, scale in readings]
@@ -413,23 +415,13 @@ def test_the_critic_on_executed_actions_is_unbiased_where_the_box_clips(sigma: f
                 critic_gamma_start=None,
                 gamma=gamma,
                 critic_actions=critic_actions,
-                policy_kwargs=control_lqr_features(),
+                policy_kwargs=LQR_FEATURES,
             )
             model.policy.theta[:] = -gain / half_width
             model.learn(2000)  # one trial: one fit at θ
             ratios[critic_actions].append(model.last_fit.compatible_weights[0] / true_weight)
     np.testing.assert_allclose(ratios["executed"], 1.0, atol=0.03)
     assert min(ratios["behaviour"]) > 1.08
-
-
-def control_lqr_features() -> dict:
-    """:return: the control benchmark's LQR features: linear without bias, quadratic baseline without linear terms"""
-    return dict(
-        features="linear",
-        features_kwargs=dict(bias=False),
-        value_features="quadratic",
-        value_features_kwargs=dict(linear_terms=False),
-    )
 
 
 def test_dpg_fits_the_executed_actions_and_the_thesis_settings_the_draws() -> None:
