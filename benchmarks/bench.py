@@ -310,7 +310,7 @@ def bench_micro(number: int) -> dict[str, Any]:
     callback = model._init_callback(None)  # what learn() builds without callbacks: ConvertCallback(None)
     phi = policy.feature_map(np.zeros((1, 1)))
     weights_t = policy.weight_matrix.T
-    row = (np.zeros((1, 1)), phi, np.zeros((1, 1)), np.zeros((1, 1)), np.zeros(1))
+    row = (np.zeros((1, 1)), phi, np.zeros((1, 1)), np.zeros((1, 1)), np.zeros((1, 1)), np.zeros(1))
     dones = np.zeros(1, dtype=bool)
     vector = np.arange(41.0)
     returns = np.linspace(0.0, 5.0, 10)

@@ -21,17 +21,22 @@ The evidence behind the pieces of the shared learning rule, printed as tables.
    (no time decay either), and with the anneal alone (``behaviour_std="anneal"``, the default before
    ``"adaptive"``).
 5. **The adaptive exploration** (``behaviour_std="adaptive"``, the default) against the anneal alone
-   and against a fixed white σ = 0.4: NDPG on Swimmer-v5 (50k steps, 10 seeds; the benchmark's linear features) and
-   on MountainCarContinuous-v0 (50k steps, 8 seeds; 5 RBF centres per dimension), the mean return over
-   20 deterministic episodes.
+   and against a fixed white σ = 0.4: NDPG on Swimmer-v5 (50k steps, 10 seeds; the benchmark's linear features),
+   on MountainCarContinuous-v0 (50k steps, 8 seeds; 5 RBF centres per dimension) and on InvertedPendulum-v5
+   (20k steps, 20 seeds; linear features), the mean return over 20 deterministic episodes.
 6. **The critic's actions** (``critic_actions``): on ``LQR4D-v0`` held at the Riccati gain ``K*``, the
    relative error of the maximiser of one critic fit (10 trials of data, the Newton step's target) with
    the executed actions (the default) and with the draws, for σ = 0.1 … 0.6 (12 seeds); and NDPG's mean
    return over 20 deterministic episodes with each, on InvertedPendulum-v5 (20k steps, 10 seeds) and
    Swimmer-v5 (50k steps, 20 seeds), paired by seed.
+7. **The critic's instruments** (``critic_instruments``): NDPG's mean return over 20 deterministic
+   episodes with the behaviour noise as the instruments of the critic's action block and with the action
+   features themselves (the default), paired by seed: InvertedPendulum-v5 (20k steps, 20 seeds),
+   Swimmer-v5 (50k steps, 20 seeds), MountainCarContinuous-v0 (50k steps, 8 seeds), and Pendulum-v1 (100k
+   steps, 6 seeds) over the 200 episodes after the first 20.
 
-About 30 minutes on 2 cores (part 6 about 7); needs the ``bench`` extra, as ``benchmarks/control.py`` does, whose
-task definitions (feature maps, the LQRs' γ) it reuses.
+About 55 minutes on 2 cores (part 5 about 12, part 6 about 7, part 7 about 20); needs the ``bench`` extra, as
+``benchmarks/control.py`` does, whose task definitions (feature maps, the LQRs' γ) it reuses.
 """
 
 from __future__ import annotations
@@ -247,7 +252,8 @@ def print_pendulum_returns(pool: concurrent.futures.Executor, seeds: range) -> N
 
 def print_exploration_returns(pool: concurrent.futures.Executor) -> None:
     print("5. NDPG's exploration: mean return of 20 deterministic episodes (mean ± 95 % CI, min)")
-    for env_id, budget, n_seeds in (("Swimmer-v5", 50_000, 10), ("MountainCarContinuous-v0", 50_000, 8)):
+    tasks = (("Swimmer-v5", 50_000, 10), ("MountainCarContinuous-v0", 50_000, 8), ("InvertedPendulum-v5", 20_000, 20))
+    for env_id, budget, n_seeds in tasks:
         for kwargs, label in EXPLORATION_VARIANTS:
             results = pool.map(final_returns, [env_id] * n_seeds, [budget] * n_seeds, [kwargs] * n_seeds, range(n_seeds))
             returns = [twenty for twenty, *_ in results]
@@ -263,22 +269,46 @@ def print_critic_actions(pool: concurrent.futures.Executor) -> None:
             errors = 100 * np.array(list(pool.map(maximiser_error, [sigma] * 12, [critic_actions] * 12, range(12))))
             cells.append(f"{critic_actions} {np.median(errors):6.2f}% {errors.max():6.2f}%")
         print(f"σ = {sigma:<4} " + "   ".join(cells))
-    print("NDPG, mean return of 20 deterministic episodes (mean ± 95 % CI, min), paired by seed")
-    for env_id, budget, n_seeds in (("InvertedPendulum-v5", 20_000, 10), ("Swimmer-v5", 50_000, 20)):
+    tasks = (("InvertedPendulum-v5", 20_000, 10), ("Swimmer-v5", 50_000, 20))
+    print_paired(pool, "critic_actions", ("executed", "behaviour"), tasks)
+
+
+def print_critic_instruments(pool: concurrent.futures.Executor) -> None:
+    print("7. The critic's instruments, the behaviour noise or the action features themselves (the default)")
+    tasks = (("InvertedPendulum-v5", 20_000, 20), ("Swimmer-v5", 50_000, 20), ("MountainCarContinuous-v0", 50_000, 8))
+    print_paired(pool, "critic_instruments", ("noise", "features"), tasks)
+    print_paired(pool, "critic_instruments", ("noise", "features"), (("Pendulum-v1", 100_000, 6),), more_episodes=200)
+
+
+def print_paired(
+    pool: concurrent.futures.Executor,
+    setting: str,
+    values: tuple[str, str],
+    tasks: tuple[tuple[str, int, int], ...],
+    more_episodes: int = 0,
+) -> None:
+    """
+    Print NDPG's final returns with each of two values of ``setting``, and their difference paired by seed:
+    over 20 deterministic episodes, or with ``more_episodes`` over that many further episodes of the same policy.
+    """
+    episodes = f"the {more_episodes} episodes after 20" if more_episodes else "20 deterministic episodes"
+    print(f"NDPG, mean return of {episodes} (mean ± 95 % CI, min), paired by seed")
+    for env_id, budget, n_seeds in tasks:
         returns = {}
-        for critic_actions in ("executed", "behaviour"):
-            kwargs, n = {"critic_actions": critic_actions}, n_seeds
-            results = pool.map(final_returns, [env_id] * n, [budget] * n, [kwargs] * n, range(n))
-            returns[critic_actions] = values = np.array([twenty for twenty, *_ in results])
-            print(f"{env_id:<20} {critic_actions:<10} {_mean_and_ci(list(values))}  min {values.min():.1f}")
-        print(f"{env_id:<20} executed - behaviour: {_mean_and_ci(list(returns['executed'] - returns['behaviour']))}")
+        for value in values:
+            kwargs, n = {setting: value}, n_seeds
+            results = pool.map(final_returns, [env_id] * n, [budget] * n, [kwargs] * n, range(n), [more_episodes] * n)
+            returns[value] = array = np.array([means[-1] for means in results])
+            print(f"{env_id:<25} {value:<10} {_mean_and_ci(list(array))}  min {array.min():.1f}")
+        first, second = values
+        print(f"{env_id:<25} {first} - {second}: {_mean_and_ci(list(returns[first] - returns[second]))}")
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--seeds", type=int, default=6, help="seeds of parts 3 and 4 (part 1 runs 12, part 2 25)")
     parser.add_argument("--workers", type=int, default=2)
-    parser.add_argument("--parts", default="1,2,3,4,5,6", help="which tables to print, e.g. 1,3")
+    parser.add_argument("--parts", default="1,2,3,4,5,6,7", help="which tables to print, e.g. 1,3")
     args = parser.parse_args()
     parts = {int(part) for part in args.parts.split(",")}
     seeds = range(args.seeds)
@@ -290,6 +320,7 @@ def main() -> None:
             (4, lambda: print_pendulum_returns(pool, seeds)),
             (5, lambda: print_exploration_returns(pool)),
             (6, lambda: print_critic_actions(pool)),
+            (7, lambda: print_critic_instruments(pool)),
         ):
             if part in parts:
                 table()

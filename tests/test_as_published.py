@@ -371,3 +371,11 @@ def test_links_to_the_as_published_page_resolve(page: str) -> None:
         assert anchor in anchors[target or page], f"{page}: {target or page}#{anchor} has no heading"
     for image in re.findall(r"\]\((figures/[^)]+\.png)\)", text):
         assert (DOCS / image).is_file(), f"{page}: {image} is missing"
+
+
+def test_the_next_row_critic_keeps_its_own_instruments() -> None:
+    # The author's next-row regression has no instruments but its own features.
+    assert AsPublishedDPG("ToyMDP-v0").critic_instruments == "features"
+    assert AsPublishedDPG("ToyMDP-v0", procedure=Procedure(), critic_instruments="noise").critic_instruments == "noise"
+    with pytest.raises(ValueError, match="next-row critic takes no instruments: use critic_instruments='features'"):
+        AsPublishedDPG("ToyMDP-v0", procedure=Procedure(critic="next_row"), critic_instruments="noise")

@@ -72,7 +72,14 @@ def test_trial_buffer_bootstraps_as_the_episodes_ended() -> None:
     dones = [np.array([False, False]), np.array([True, False]), np.array([False, True])]
     for t in range(3):
         obs = next_obs[t].astype(np.float32)
-        buffer.add(obs, doubled(obs), np.full((2, 1), t), np.full((2, 1), t + 0.5), np.array([t, -t], dtype=np.float32))
+        buffer.add(
+            obs,
+            doubled(obs),
+            np.full((2, 1), -t),
+            np.full((2, 1), t),
+            np.full((2, 1), t + 0.5),
+            np.array([t, -t], dtype=np.float32),
+        )
         if dones[t].any():
             buffer.end_episodes(dones[t], infos[t])
     batch = buffer.batch(with_bias)
@@ -86,6 +93,7 @@ def test_trial_buffer_bootstraps_as_the_episodes_ended() -> None:
         np.testing.assert_array_equal(batch.next_psi[row], expected, err_msg=f"row {row}")
     np.testing.assert_array_equal(batch.rewards, [0, 0, 1, -1, 2, -2])
     assert batch.rewards.dtype == np.float64
+    np.testing.assert_array_equal(batch.policy_mean[:, 0], [0, 0, -1, -1, -2, -2])
     np.testing.assert_array_equal(batch.behaviour_mean[:, 0], [0, 0, 1, 1, 2, 2])
     np.testing.assert_array_equal(batch.actions[:, 0], [0.5, 0.5, 1.5, 1.5, 2.5, 2.5])
     assert 2.0 in batch.observations  # terminal observations are checked for finiteness too

@@ -424,29 +424,103 @@ def test_the_critic_on_executed_actions_is_unbiased_where_the_box_clips(sigma: f
     assert min(ratios["behaviour"]) > 1.08
 
 
+_GAINS = (0.1, 0.5, 0.2, 0.4, 0.3)
+
+
+class _CyclingGains(NDPG):
+    """NDPG whose θ is set after every update to the next gain of ``_GAINS``: the critic's window holds trials
+    collected with five different policies; it keeps its last fit and the gain that fit was made at."""
+
+    def train(self) -> None:
+        super().train()
+        self.last_fit = self._pending_diagnostics[1]
+        self.last_gain = _GAINS[(self.n_trials - 1) % len(_GAINS)]
+        self.policy.theta[:] = -_GAINS[self.n_trials % len(_GAINS)] / 5.0
+
+
+def test_the_behaviour_noise_instruments_the_critic_against_the_windows_older_policies() -> None:
+    # LQR1D with γ = 0: Q = -s² - a² is the reward, so ∂Q/∂u at the mean is 10K s per policy unit u = a/5.
+    # The critic's window holds trials collected at five gains; its fit is at the last one. A linear
+    # baseline misses the -s² of the state, and for an older trial a - μ_θ(s) = x + (μ_θk - μ_θ)(s) holds a
+    # multiple of s: as its own instrument the compatible weight loses the slope. The noise x alone is
+    # independent of s, and the weight is the slope again.
+    ratios: dict[str, list[float]] = {}
+    for instruments in ("features", "noise"):
+        ratios[instruments] = []
+        for seed in range(3):
+            model = _CyclingGains(
+                "LQR1D-v0",
+                seed=seed,
+                behaviour_std=0.3,
+                n_episodes=10,
+                gamma=0.0,
+                critic_gamma_start=None,
+                critic_instruments=instruments,
+                policy_kwargs=dict(features="linear", features_kwargs=dict(bias=False), value_features="linear"),
+            )
+            model.policy.theta[:] = -_GAINS[0] / 5.0
+            model.learn(5000)  # 10 trials, the last at K = 0.3
+            assert model.last_gain == 0.3
+            ratios[instruments].append(model.last_fit.compatible_weights[0] / (10 * model.last_gain))
+    assert max(ratios["features"]) < 0.5
+    assert min(ratios["noise"]) > 0.75 and abs(np.mean(ratios["noise"]) - 1.0) < 0.3
+
+
+def test_the_trial_records_the_mean_of_the_policy_that_acted() -> None:
+    class Recorded(NDPG):
+        def train(self) -> None:
+            batch = self._trial_buffer.batch(self.policy.value_features)
+            self.recorded = (batch, self.policy.mean_actions(batch.phi))  # θ has not moved since it acted
+            super().train()
+
+    model = Recorded("ToyMDP-v0", seed=0, behaviour_std=0.3, behaviour_std_kwargs=dict(correlation=0.9)).learn(60)
+    batch, mean = model.recorded
+    np.testing.assert_allclose(batch.policy_mean, mean, rtol=1e-12, atol=1e-15)
+    # Correlated noise: the behaviour's mean also holds the noise's memory ρx_{t-1}, which the policy's does not.
+    assert np.abs(batch.behaviour_mean - batch.policy_mean)[1:].min() > 0
+
+
+def test_on_one_trial_the_noise_is_the_offset_from_the_mean() -> None:
+    # Without older trials the θ that collected is the θ of the fit: the same fit, up to rounding.
+    kwargs = dict(seed=0, behaviour_std=0.3, critic_window=1, critic_gamma_start=None)
+    plain = NDPG("ToyMDP-v0", critic_instruments="features", **kwargs).learn(400)
+    instrumented = NDPG("ToyMDP-v0", critic_instruments="noise", **kwargs).learn(400)
+    np.testing.assert_allclose(instrumented.policy.theta, plain.policy.theta, rtol=1e-9, atol=1e-12)
+
+
 def test_dpg_fits_the_executed_actions_and_the_thesis_settings_the_draws() -> None:
-    assert DPG("ToyMDP-v0").critic_actions == NDPG("ToyMDP-v0").critic_actions == "executed"
+    for model in (DPG("ToyMDP-v0"), NDPG("ToyMDP-v0")):
+        assert (model.critic_actions, model.critic_instruments) == ("executed", "features")
     for cls in (DPG, NDPG, ADPG, ANDPG):
-        assert cls.thesis_settings["critic_actions"] == "behaviour"
-        assert cls("ToyMDP-v0", **cls.thesis_settings).critic_actions == "behaviour"
-    assert ANDPG("ToyMDP-v0").critic_actions == "behaviour"  # the thesis's critic, with which its step was tuned
+        assert (cls.thesis_settings["critic_actions"], cls.thesis_settings["critic_instruments"]) == ("behaviour", "features")
+        model = cls("ToyMDP-v0", **cls.thesis_settings)
+        assert (model.critic_actions, model.critic_instruments) == ("behaviour", "features")
+    model = ANDPG("ToyMDP-v0")  # the thesis's critic, with which its step was tuned
+    assert (model.critic_actions, model.critic_instruments) == ("behaviour", "features")
+    assert SPG("ToyMDP-v0").critic_instruments == "features"
 
 
-def test_critic_actions_are_checked_at_construction() -> None:
+def test_critic_actions_and_instruments_are_checked_at_construction() -> None:
     with pytest.raises(ValueError, match="critic_actions must be one of"):
         NDPG("ToyMDP-v0", critic_actions="clipped")
     with pytest.raises(ValueError, match=r"score .* critic_actions='behaviour'"):
         SPG("ToyMDP-v0", critic_actions="executed")
+    with pytest.raises(ValueError, match="critic_instruments must be one of"):
+        NDPG("ToyMDP-v0", critic_instruments="innovations")
+    with pytest.raises(ValueError, match=r"importance weights: use critic_instruments='features'"):
+        SPG("ToyMDP-v0", critic_instruments="noise")
 
 
-def test_the_critics_actions_are_saved_and_older_files_load_with_the_draws(tmp_path) -> None:
-    model = NDPG("ToyMDP-v0", seed=0).learn(100)
+def test_the_critics_settings_are_saved_and_older_files_load_with_the_thesis_ones(tmp_path) -> None:
+    model = NDPG("ToyMDP-v0", seed=0, critic_instruments="noise").learn(100)
     model.save(tmp_path / "model.zip")
-    assert NDPG.load(tmp_path / "model.zip").critic_actions == "executed"
-    legacy = NDPG("ToyMDP-v0", seed=0, critic_actions="behaviour")
-    del legacy.critic_actions  # a file written before the setting existed
+    loaded = NDPG.load(tmp_path / "model.zip")
+    assert (loaded.critic_actions, loaded.critic_instruments) == ("executed", "noise")
+    legacy = NDPG("ToyMDP-v0", seed=0, critic_actions="behaviour", critic_instruments="features")
+    del legacy.critic_actions, legacy.critic_instruments  # a file written before the settings existed
     legacy.save(tmp_path / "legacy.zip")
-    assert NDPG.load(tmp_path / "legacy.zip").critic_actions == "behaviour"
+    loaded = NDPG.load(tmp_path / "legacy.zip")
+    assert (loaded.critic_actions, loaded.critic_instruments) == ("behaviour", "features")
 
 
 # ------------------------------------------------------------------------------------------ exploration

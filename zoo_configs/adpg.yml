@@ -25,6 +25,7 @@ ToyMDP-v0:
   critic_gamma_start: null
   critic_gamma_fraction: 0.3
   critic_actions: behaviour
+  critic_instruments: features
   critic_recursive: false
   on_nonfinite: raise
   log_interval: 10
@@ -55,6 +56,7 @@ ToyMDPNoBlobs-v0:
   critic_gamma_start: null
   critic_gamma_fraction: 0.3
   critic_actions: behaviour
+  critic_instruments: features
   critic_recursive: false
   on_nonfinite: raise
   log_interval: 10
@@ -85,6 +87,7 @@ GridWorldMDP-v0:
   critic_gamma_start: null
   critic_gamma_fraction: 0.3
   critic_actions: behaviour
+  critic_instruments: features
   critic_recursive: false
   on_nonfinite: raise
   log_interval: 10
@@ -116,6 +119,7 @@ CartPoleMDP-v0:
   critic_gamma_start: null
   critic_gamma_fraction: 0.3
   critic_actions: behaviour
+  critic_instruments: features
   critic_recursive: false
   on_nonfinite: raise
   log_interval: 10
@@ -150,6 +154,7 @@ Pendulum-v1:
   critic_gamma_start: null
   critic_gamma_fraction: 0.3
   critic_actions: behaviour
+  critic_instruments: features
   critic_recursive: false
   on_nonfinite: raise
   log_interval: 10
@@ -183,6 +188,7 @@ MountainCarContinuous-v0:
   critic_gamma_start: null
   critic_gamma_fraction: 0.3
   critic_actions: behaviour
+  critic_instruments: features
   critic_recursive: false
   on_nonfinite: raise
   log_interval: 10

@@ -27,6 +27,7 @@ ToyMDP-v0:
   critic_gamma_start: null
   critic_gamma_fraction: 0.3
   critic_actions: behaviour
+  critic_instruments: features
   critic_recursive: false
   on_nonfinite: raise
   log_interval: 10
@@ -59,6 +60,7 @@ ToyMDPNoBlobs-v0:
   critic_gamma_start: null
   critic_gamma_fraction: 0.3
   critic_actions: behaviour
+  critic_instruments: features
   critic_recursive: false
   on_nonfinite: raise
   log_interval: 10
@@ -91,6 +93,7 @@ GridWorldMDP-v0:
   critic_gamma_start: null
   critic_gamma_fraction: 0.3
   critic_actions: behaviour
+  critic_instruments: features
   critic_recursive: false
   on_nonfinite: raise
   log_interval: 10
@@ -124,6 +127,7 @@ CartPoleMDP-v0:
   critic_gamma_start: null
   critic_gamma_fraction: 0.3
   critic_actions: behaviour
+  critic_instruments: features
   critic_recursive: false
   on_nonfinite: raise
   log_interval: 10
@@ -160,6 +164,7 @@ Pendulum-v1:
   critic_gamma_start: null
   critic_gamma_fraction: 0.3
   critic_actions: behaviour
+  critic_instruments: features
   critic_recursive: false
   on_nonfinite: raise
   log_interval: 10
@@ -195,6 +200,7 @@ MountainCarContinuous-v0:
   critic_gamma_start: null
   critic_gamma_fraction: 0.3
   critic_actions: behaviour
+  critic_instruments: features
   critic_recursive: false
   on_nonfinite: raise
   log_interval: 10

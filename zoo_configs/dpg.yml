@@ -31,6 +31,7 @@ ToyMDP-v0:
   critic_gamma_start: 0.95
   critic_gamma_fraction: 0.3
   critic_actions: executed
+  critic_instruments: features
   behaviour_std_kwargs: null
   callback:
     - sb3_dpg.common.callbacks.GreedyEvalCallback:
@@ -60,6 +61,7 @@ ToyMDPNoBlobs-v0:
   critic_gamma_start: 0.95
   critic_gamma_fraction: 0.3
   critic_actions: executed
+  critic_instruments: features
   behaviour_std_kwargs: null
   callback:
     - sb3_dpg.common.callbacks.GreedyEvalCallback:
@@ -89,6 +91,7 @@ GridWorldMDP-v0:
   critic_gamma_start: 0.95
   critic_gamma_fraction: 0.3
   critic_actions: executed
+  critic_instruments: features
   behaviour_std_kwargs: null
   callback:
     - sb3_dpg.common.callbacks.GreedyEvalCallback:
@@ -118,6 +121,7 @@ CartPoleMDP-v0:
   critic_gamma_start: 0.95
   critic_gamma_fraction: 0.3
   critic_actions: executed
+  critic_instruments: features
   behaviour_std_kwargs: null
   callback:
     - sb3_dpg.common.callbacks.GreedyEvalCallback:
@@ -150,6 +154,7 @@ Pendulum-v1:
   critic_gamma_start: 0.95
   critic_gamma_fraction: 0.3
   critic_actions: executed
+  critic_instruments: features
   behaviour_std_kwargs: null
   callback:
     - sb3_dpg.common.callbacks.GreedyEvalCallback:
@@ -179,6 +184,7 @@ MountainCarContinuous-v0:
   critic_gamma_start: 0.95
   critic_gamma_fraction: 0.3
   critic_actions: executed
+  critic_instruments: features
   behaviour_std_kwargs: null
   callback:
     - sb3_dpg.common.callbacks.GreedyEvalCallback:

@@ -31,6 +31,7 @@ ToyMDP-v0:
   critic_gamma_start: 0.95
   critic_gamma_fraction: 0.3
   critic_actions: behaviour
+  critic_instruments: features
   callback:
     - sb3_dpg.common.callbacks.GreedyEvalCallback:
         eval_freq: 1
@@ -62,6 +63,7 @@ ToyMDPNoBlobs-v0:
   critic_gamma_start: 0.95
   critic_gamma_fraction: 0.3
   critic_actions: behaviour
+  critic_instruments: features
   callback:
     - sb3_dpg.common.callbacks.GreedyEvalCallback:
         eval_freq: 1
@@ -93,6 +95,7 @@ GridWorldMDP-v0:
   critic_gamma_start: 0.95
   critic_gamma_fraction: 0.3
   critic_actions: behaviour
+  critic_instruments: features
   callback:
     - sb3_dpg.common.callbacks.GreedyEvalCallback:
         eval_freq: 1
@@ -124,6 +127,7 @@ CartPoleMDP-v0:
   critic_gamma_start: 0.95
   critic_gamma_fraction: 0.3
   critic_actions: behaviour
+  critic_instruments: features
   callback:
     - sb3_dpg.common.callbacks.GreedyEvalCallback:
         eval_freq: 1
@@ -158,6 +162,7 @@ Pendulum-v1:
   critic_gamma_start: 0.95
   critic_gamma_fraction: 0.3
   critic_actions: behaviour
+  critic_instruments: features
   callback:
     - sb3_dpg.common.callbacks.GreedyEvalCallback:
         eval_freq: 10
@@ -189,6 +194,7 @@ MountainCarContinuous-v0:
   critic_gamma_start: 0.95
   critic_gamma_fraction: 0.3
   critic_actions: behaviour
+  critic_instruments: features
   callback:
     - sb3_dpg.common.callbacks.GreedyEvalCallback:
         eval_freq: 10

@@ -44,6 +44,8 @@ SelfLinearPolicyGradient = TypeVar("SelfLinearPolicyGradient", bound="LinearPoli
 DIRECTIONS = ("vanilla", "natural")
 #: What the critic's action features are built from (see ``critic_actions``).
 CRITIC_ACTIONS = ("behaviour", "executed")
+#: The instruments of the critic's action block (see ``critic_instruments``).
+CRITIC_INSTRUMENTS = ("features", "noise")
 
 #: The learning-rule defaults of DPG, NDPG (and, for the step and the critic, SPG, NSPG), the same for
 #: every task: a step measured in action space, exploration annealed over the run but kept as wide as
@@ -152,6 +154,8 @@ def _legacy_attributes(path: str | pathlib.Path | io.BufferedIOBase) -> dict[str
         legacy.update(critic_gamma_start=None, critic_gamma_fraction=0.3, planned_trials=None)
     if "critic_actions" not in data:
         legacy.update(critic_actions="behaviour")
+    if "critic_instruments" not in data:
+        legacy.update(critic_instruments="features")
     if "exploration" not in data:
         behaviour_std = data.get("behaviour_std")
         exploration = None if behaviour_std is None else make_exploration(behaviour_std)
@@ -225,6 +229,15 @@ class LinearPolicyGradient(BaseAlgorithm):
         of ``Q`` at the edge, and a quadratic model fitted at the draws bends to that kink, so its slope
         is biased wherever the box clips (too steep on an LQR; the critic page of the docs). A
         stochastic gradient needs the draw itself, the argument of its score function
+    :param critic_instruments: the instruments of LSTD-Q's action block (LSTD is an instrumental-variable
+        regression whose instruments are its own features; Bradtke & Barto 1996): ``"features"``
+        (default), the action features themselves, built from ``a_t - μ_θ(s_t)`` at the θ being
+        estimated, or ``"noise"``, the same features of the behaviour noise ``a_t - μ_θk(s_t)``, with the
+        ``θ_k`` that collected the transition. For the window's older trials ``a_t - μ_θ(s_t)`` also
+        holds ``μ_θk(s_t) - μ_θ(s_t)``, a function of the state, so the part of ``Q`` that the baseline
+        features miss leaks into ``w``; the noise was drawn apart from the state, and as the instrument
+        it leaves that part out while the regressors stay the features at ``θ`` (a deterministic
+        gradient only: a stochastic one corrects its off-policy data by importance weights)
     :param on_nonfinite: ``"raise"`` (default) or ``"skip"`` a trial whose data is not finite
     :param log_interval: default number of trials between logger dumps in ``learn``
     :param stats_window_size: window of the ``rollout/`` episode statistics
@@ -271,6 +284,7 @@ class LinearPolicyGradient(BaseAlgorithm):
         critic_gamma_start: float | None = None,
         critic_gamma_fraction: float = 0.3,
         critic_actions: str = "behaviour",
+        critic_instruments: str = "features",
         on_nonfinite: str = "raise",
         log_interval: int = 10,
         stats_window_size: int = 100,
@@ -359,6 +373,15 @@ class LinearPolicyGradient(BaseAlgorithm):
                 "clipping would break: use critic_actions='behaviour' (critic_actions='executed' is for DPG)"
             )
         self.critic_actions = critic_actions
+        if critic_instruments not in CRITIC_INSTRUMENTS:
+            raise ValueError(f"critic_instruments must be one of {CRITIC_INSTRUMENTS}, got {critic_instruments!r}")
+        if critic_instruments == "noise" and self.gradient_estimator == "stochastic":
+            raise ValueError(
+                f"{type(self).__name__}'s compatible features are the score of the sampled action, and its "
+                "off-policy data are corrected by importance weights: use critic_instruments='features' "
+                "(critic_instruments='noise' is for DPG)"
+            )
+        self.critic_instruments = critic_instruments
         self.critic_horizon_scale = 1.0
         self.planned_trials: int | None = None
         self.on_nonfinite = on_nonfinite
@@ -601,7 +624,7 @@ class LinearPolicyGradient(BaseAlgorithm):
                 self._last_obs, self._last_episode_starts = new_obs, dones
                 return False
             phi = policy.feature_map(new_obs)
-            buffer.add(new_obs, phi, behaviour_mean, actions, rewards)
+            buffer.add(new_obs, phi, mean, behaviour_mean, actions, rewards)
             finished = np.count_nonzero(dones)
             if finished:
                 # Monitor reports episodes (and is_success) only in the infos of finished ones.
@@ -660,6 +683,7 @@ class LinearPolicyGradient(BaseAlgorithm):
         fits = []
         natural = self.direction == "natural"
         batch, behaviour_std = self._critic_data(batch, self.behaviour_scale)
+        instrument_mean = batch.policy_mean if self.critic_instruments == "noise" else None
 
         def estimate_at(theta: np.ndarray) -> DirectionEstimate:
             fit, gradient = policy.fit_critic_deferred(
@@ -671,6 +695,7 @@ class LinearPolicyGradient(BaseAlgorithm):
                 batch.behaviour_mean,
                 behaviour_std,
                 theta=theta,
+                instrument_mean=instrument_mean,
             )
             fits.append(fit)
             geometry = ActionGeometry(batch.phi, policy.mean_actions(batch.phi, theta))

@@ -20,7 +20,9 @@ class TrialBatch:
     :param psi: baseline features ``ψ(s_t)``, ``(T, n_ψ)``
     :param next_psi: ``ψ(s_{t+1})``, zero rows where ``s_{t+1}`` is a true terminal state
     :param actions: behaviour actions before clipping, ``(T, m)``
-    :param behaviour_mean: the behaviour policy's mean at collection time, ``(T, m)``
+    :param policy_mean: the policy's mean ``μ_θ(s_t)`` at collection time, with the θ that acted, ``(T, m)``
+    :param behaviour_mean: the behaviour policy's mean at collection time: ``μ_θ(s_t)``, plus the
+        correlated noise's memory where the noise is correlated, ``(T, m)``
     :param rewards: ``(T,)``
     """
 
@@ -29,6 +31,7 @@ class TrialBatch:
     psi: np.ndarray
     next_psi: np.ndarray
     actions: np.ndarray
+    policy_mean: np.ndarray
     behaviour_mean: np.ndarray
     rewards: np.ndarray
 
@@ -65,8 +68,9 @@ class TrialBuffer:
         """
         self.n_envs = len(observations)
         self.start = (observations, phi)
-        #: One ``(s_{t+1}, φ(s_{t+1}), behaviour mean, action, reward)`` per vectorised step, each with a row per env.
-        self.steps: list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = []
+        #: One ``(s_{t+1}, φ(s_{t+1}), policy mean, behaviour mean, action, reward)`` per vectorised step,
+        #: each with a row per env.
+        self.steps: list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = []
         # Rows of finished episodes: true terminal states, and time-limit cut-offs with their terminal observations.
         self.terminal_rows: list[int] = []
         self.cut_off_rows: list[int] = []
@@ -79,6 +83,7 @@ class TrialBuffer:
         self,
         new_observations: np.ndarray,
         new_phi: np.ndarray,
+        policy_mean: np.ndarray,
         behaviour_mean: np.ndarray,
         actions: np.ndarray,
         rewards: np.ndarray,
@@ -88,11 +93,12 @@ class TrialBuffer:
 
         :param new_observations: ``s_{t+1}``
         :param new_phi: ``φ(s_{t+1})``
+        :param policy_mean: the policy's mean ``μ_θ(s_t)``
         :param behaviour_mean: the behaviour policy's mean at ``s_t``
         :param actions: the behaviour actions at ``s_t``, before clipping
         :param rewards: ``r_t``
         """
-        self.steps.append((new_observations, new_phi, behaviour_mean, actions, rewards))
+        self.steps.append((new_observations, new_phi, policy_mean, behaviour_mean, actions, rewards))
 
     def end_episodes(self, dones: np.ndarray, infos: list[dict[str, Any]]) -> None:
         """
@@ -120,7 +126,7 @@ class TrialBuffer:
         :return: the trial's transitions
         """
         n_rows, n_envs = len(self), self.n_envs
-        new_observations, new_phi, behaviour_mean, actions, rewards = zip(*self.steps, strict=True)
+        new_observations, new_phi, policy_mean, behaviour_mean, actions, rewards = zip(*self.steps, strict=True)
         observations = [self.start[0], *new_observations]
         phi = [self.start[1], *new_phi]
         if self.cut_off_observations:
@@ -145,6 +151,7 @@ class TrialBuffer:
             psi=psi[:n_rows],
             next_psi=next_psi,
             actions=np.concatenate(actions),
+            policy_mean=np.concatenate(policy_mean),
             behaviour_mean=np.concatenate(behaviour_mean),
             rewards=np.concatenate(rewards, dtype=np.float64),
         )

@@ -174,19 +174,28 @@ class LSTDQCritic:
         next_value: np.ndarray,
         rewards: np.ndarray,
         sample_weights: np.ndarray | None = None,
+        instruments: np.ndarray | None = None,
     ) -> CriticFit:
         """
         Fit the critic on one batch of transitions.
+
+        LSTD is an instrumental-variable regression whose instruments are the features themselves
+        (Bradtke & Barto 1996): ``A = Σ ρ z (f - γ f')ᵀ``, ``b = Σ ρ z r`` with ``z = f``. Other instruments
+        for the compatible block keep the solution consistent wherever they are uncorrelated with the
+        part of ``Q`` the features miss, and correlated with the features.
 
         :param compatible: compatible features ``f_c(s_t, a_t)``, ``(T, n_compatible)``
         :param value: baseline features ``ψ(s_t)``, ``(T, n_value)``
         :param next_value: ``ψ(s_{t+1})``, zero rows where ``s_{t+1}`` is terminal, ``(T, n_value)``
         :param rewards: ``r_t``, ``(T,)``
         :param sample_weights: importance weights ``ρ_t`` (``None`` for all ones)
+        :param instruments: the instruments of the compatible block, ``(T, n_compatible)`` (``None``:
+            the compatible features themselves)
         :return: the fitted weights and the solve's diagnostics
         """
         features = np.concatenate([compatible, value], axis=1)
-        weighted = features if sample_weights is None else features * sample_weights[:, None]
+        instrumented = features if instruments is None else np.concatenate([instruments, value], axis=1)
+        weighted = instrumented if sample_weights is None else instrumented * sample_weights[:, None]
         if self.recursive:
             return self._fit_recursive(features, weighted, next_value, rewards)
         # The statistics are formed in place in the saved arrays, which keep them without the ridge.

@@ -418,18 +418,23 @@ class LinearPolicy(BasePolicy):
         behaviour_mean: np.ndarray,
         behaviour_std: float,
         theta: np.ndarray | None = None,
+        instrument_mean: np.ndarray | None = None,
     ) -> tuple[CriticFit, Callable[[], np.ndarray]]:
         """
         :meth:`fit_critic` with ``g`` left to a function: the natural direction is ``w`` itself, so
         ``g`` is formed only if a step rule or the logger asks for it.
 
+        :param instrument_mean: if given, the critic's action block is instrumented by the same features
+            of ``actions - instrument_mean`` instead of ``actions - μ_θ(s)`` (see
+            :meth:`~sb3_dpg.common.lstd.LSTDQCritic.fit`'s ``instruments``)
         :return: the critic fit and a function returning ``g``
         """
         mean = self.mean_actions(phi, theta)
         compatible = self.compatible_features(phi, actions, mean)
         rho = self.importance_weights(actions, mean, behaviour_mean, behaviour_std)
+        instruments = None if instrument_mean is None else self.compatible_features(phi, actions, instrument_mean)
         if not self.critic_curvature:
-            fit = self.critic.fit(compatible, psi, next_psi, rewards, rho)
+            fit = self.critic.fit(compatible, psi, next_psi, rewards, rho, instruments=instruments)
             return fit, lambda: self.gradient(phi, compatible, fit.compatible_weights, rho)
         # ½(a - μ)ᵀH(a - μ) is zero under the target policy at s', like the compatible features: it joins their block.
         offset = actions - mean
@@ -438,8 +443,16 @@ class LinearPolicy(BasePolicy):
         # weights are converted back: the same model of Q, but the ridge weighs the same whatever σ is. In
         # absolute units the features shrink with σ, and as σ anneals the ridge ends up holding the curvature.
         unit = math.sqrt(float(np.mean(offset * offset))) or 1.0
+        if instruments is not None:
+            instrument_curvature = self.curvature_features(actions - instrument_mean)
+            instruments = np.concatenate([instruments / unit, instrument_curvature / unit**2], axis=1)
         joint = self.critic.fit(
-            np.concatenate([compatible / unit, curvature_features / unit**2], axis=1), psi, next_psi, rewards, rho
+            np.concatenate([compatible / unit, curvature_features / unit**2], axis=1),
+            psi,
+            next_psi,
+            rewards,
+            rho,
+            instruments=instruments,
         )
         fit = dataclasses.replace(
             joint,

@@ -9,8 +9,9 @@ from stable_baselines3.common.policies import BasePolicy
 from sb3_dpg.common.base_class import SHARED_DEFAULTS, THESIS_CRITIC, LinearPolicyGradient
 from sb3_dpg.dpg.policies import LinearDeterministicPolicy
 
-#: The thesis's critic, which fits the behaviour policy's draws as sampled, also where the box clips them.
-_THESIS_CRITIC: dict[str, Any] = {**THESIS_CRITIC, "critic_actions": "behaviour"}
+#: The thesis's critic, which fits the behaviour policy's draws as sampled, also where the box clips them,
+#: with LSTD's own instruments.
+_THESIS_CRITIC: dict[str, Any] = {**THESIS_CRITIC, "critic_actions": "behaviour", "critic_instruments": "features"}
 #: The adaptive classes are the thesis's Matsubara step (its ``c`` is in units of the return): they keep
 #: the thesis's exploration and critic, with which that step was tuned.
 _ADAPTIVE_DEFAULTS: dict[str, Any] = {"behaviour_std": 0.4, **_THESIS_CRITIC}
@@ -32,7 +33,7 @@ class DPG(LinearPolicyGradient):
     and a critic refitted on the last 10 trials with centred rewards, whose discount grows from 0.95
     to ``gamma`` over the first 30 %, and which fits ``Q`` at the actions the env executed (clipped to
     the box). ``thesis_settings`` holds the settings of the thesis's reproduction (decay ``a/(t+b)``,
-    σ = 0.4, forgetting 0.9, the draws as sampled), which its figure recipes pin.
+    σ = 0.4, forgetting 0.9, the draws as sampled, LSTD's own instruments), which its figure recipes pin.
 
     :param policy: ``"LinearPolicy"`` (:class:`LinearDeterministicPolicy`), or the env
     :param env: the environment or its id
@@ -49,6 +50,9 @@ class DPG(LinearPolicyGradient):
         over the first 30 % of the run (``None``: ``gamma`` throughout)
     :param critic_actions: ``"executed"`` (default): the critic fits the actions the env received,
         clipped to the box; ``"behaviour"``: the draws as sampled (the thesis's)
+    :param critic_instruments: ``"features"`` (default): the critic's action features are their own
+        instruments (LSTD's, the thesis's); ``"noise"``: the same features of the behaviour noise
+        ``a_t - μ_θk(s_t)``, with the θ that collected each kept trial (see the critic page of the docs)
     :param kwargs: see :class:`~sb3_dpg.common.base_class.LinearPolicyGradient`
     """
 
@@ -72,6 +76,7 @@ class DPG(LinearPolicyGradient):
         critic_reward_centering: bool = SHARED_DEFAULTS["critic_reward_centering"],
         critic_gamma_start: float | None = SHARED_DEFAULTS["critic_gamma_start"],
         critic_actions: str = "executed",
+        critic_instruments: str = "features",
         **kwargs: Any,
     ) -> None:
         if behaviour_std is None:
@@ -89,6 +94,7 @@ class DPG(LinearPolicyGradient):
             critic_reward_centering=critic_reward_centering,
             critic_gamma_start=critic_gamma_start,
             critic_actions=critic_actions,
+            critic_instruments=critic_instruments,
             **kwargs,
         )
 

@@ -304,7 +304,13 @@ class NextRowTDCritic(LSTDQCritic):
         next_value: np.ndarray,
         rewards: np.ndarray,
         sample_weights: np.ndarray | None = None,
+        instruments: np.ndarray | None = None,
     ) -> CriticFit:
+        if instruments is not None:
+            raise ValueError(
+                "the as-published critic regresses on the next row's features and takes no instruments: "
+                "use critic_instruments='features'"
+            )
         features = np.concatenate([compatible, value], axis=1)
         if sample_weights is not None:
             features = features * np.sqrt(sample_weights)[:, None]
@@ -963,6 +969,12 @@ class AsPublishedDPG(_AsPublishedAlgorithm, DPG):
         self._init_as_published(
             procedure, action_units, n_start_states, n_row_actions, next_row_gamma, next_row_ridge, init_scale, collect_greedy
         )
+        next_row = self.procedure.critic == "next_row" or self.procedure.estimator == "author"
+        if next_row and kwargs.get("critic_instruments", "features") != "features":
+            raise ValueError(
+                "the author's next-row critic takes no instruments: use critic_instruments='features' "
+                "with Procedure(critic='next_row') or Procedure(estimator='author')"
+            )
         super().__init__(policy, env, **kwargs)
 
     def _policy_kwargs(self) -> dict[str, Any]:
