@@ -453,7 +453,7 @@ def run_one(spec: RunSpec, results_dir: Path) -> dict[str, Any]:
         if settings is not None:
             model = make_peer_model(spec.algo, train_env, settings, spec.seed)
         else:
-            class_name = FIXED_STD_VARIANTS[spec.algo][0] if spec.algo in FIXED_STD_VARIANTS else spec.algo
+            class_name = spec.algo.split(" ")[0]  # a class name, then the variant's label ("NDPG σ=0.4")
             model = make_sb3_dpg_model(SB3_DPG_ALGORITHMS[class_name], train_env, spec.hyperparameters, spec.seed)
 
         def evaluate(n_episodes: int) -> np.ndarray:
@@ -482,7 +482,7 @@ def run_one(spec: RunSpec, results_dir: Path) -> dict[str, Any]:
             "torch_threads": th.get_num_threads(),
             "curve": curve.points,
         }
-        if TASKS[spec.task].group == "lqr":
+        if spec.task in TASKS and TASKS[spec.task].group == "lqr":  # held_out.py runs tasks of its own
             record.update(_lqr_gain_record(model, spec.task, train_env, spec.seed))
     path = spec.path(results_dir)
     path.parent.mkdir(parents=True, exist_ok=True)

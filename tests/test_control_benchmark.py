@@ -216,3 +216,23 @@ def test_the_code_digest_ignores_docstrings_and_comments_but_not_code() -> None:
     strip = control._code_without_docstrings
     assert strip(code) == strip(documented) != strip(changed)
     assert strip(only_a_docstring) == strip("class A:\n    pass\n")
+
+
+def test_the_held_out_study_plans_its_own_tasks_with_the_benchmarks_runs() -> None:
+    sys.path.insert(0, str(REPOSITORY / "benchmarks"))
+    spec = importlib.util.spec_from_file_location("held_out_benchmark", REPOSITORY / "benchmarks" / "held_out.py")
+    assert spec is not None and spec.loader is not None
+    held_out = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(held_out)
+    specs = held_out.plan(seeds=2, budget=1000)
+    assert len(specs) == 2 * len(held_out.TASKS) * (len(held_out.VARIANTS) + 1)
+    # Held out: none of its tasks is one the benchmark (and so any default) was chosen on.
+    assert not set(held_out.TASKS) & set(control.TASKS)
+    import sb3_dpg
+
+    for run in specs:
+        if run.algo == "ARS":
+            assert run.hyperparameters["policy"] == "LinearPolicy" and run.hyperparameter_source.startswith("rl-zoo")
+        else:  # run_one builds the class named by the run's first word, with the variant's settings
+            assert run.algo.split(" ")[0] in sb3_dpg.ALGORITHMS
+            assert run.hyperparameters == {"policy_kwargs": control.LINEAR, **held_out.VARIANTS[run.algo]}

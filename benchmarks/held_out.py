@@ -1,0 +1,127 @@
+"""
+The shared defaults on tasks they were not chosen on: NDPG on MuJoCo tasks that are in neither the
+control benchmark nor any issue, against sb3-contrib's ARS with rl-zoo's settings.
+
+    python benchmarks/held_out.py [--seeds 5] [--workers 2] [--budget 50000]
+
+No default, feature map or benchmark entry of sb3-dpg was chosen on these tasks; their feature map is
+the one the benchmark gives every MuJoCo task (linear features of the observation, normalised online).
+Each run is one of ``control.py``'s: the same evaluation (20 deterministic episodes on separately seeded
+envs at the end, the untrained policy and the half-way one on 5 episodes), the same timing and the
+same result files, under ``benchmarks/held_out_results/``; a run whose file exists is not rerun.
+
+- ``NDPG``: the class's defaults.
+- ``NDPG instruments=noise``: the critic's action features instrumented by the behaviour noise
+  (``critic_instruments="noise"``, an option).
+- ``NDPG σ=0.4``: the defaults but a fixed white behaviour σ of 0.4 half-widths (the best fixed σ on
+  Swimmer-v5).
+- ``ARS``: rl-zoo's entry for the env (or for another version of it), else rl-zoo's ``default``,
+  as in ``control.py``. SAC and TD3 are left out: at these budgets one run costs them minutes per task.
+
+It prints a table and writes it to ``benchmarks/held_out_results/SUMMARY.md``. About 25 minutes on 2
+cores at the default 5 seeds and 50k steps; needs the ``bench`` extra.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import stable_baselines3
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import control  # the benchmark's runs, evaluation and peers' settings
+
+#: The tasks: in no issue, not in ``control.TASKS``, and no setting of sb3-dpg was chosen on them.
+TASKS = ("Reacher-v5", "InvertedDoublePendulum-v5", "HalfCheetah-v5", "Hopper-v5")
+#: sb3-dpg's variants: the run's name (its class, then a label) and its settings beyond the features.
+VARIANTS: dict[str, dict[str, Any]] = {
+    "NDPG": {},
+    "NDPG instruments=noise": {"critic_instruments": "noise"},
+    "NDPG σ=0.4": {"behaviour_std": 0.4},
+}
+RESULTS = Path(__file__).resolve().parent / "held_out_results"
+
+
+def plan(seeds: int, budget: int) -> list[control.RunSpec]:
+    """:return: every run, seed by seed"""
+    sb3_dpg_digest = control.sb3_dpg_source_digest()
+    peer_digest = f"stable-baselines3 {stable_baselines3.__version__}"
+    specs = []
+    for seed in range(seeds):
+        for env_id in TASKS:
+            runs = [
+                (name, {"policy_kwargs": control.LINEAR, **settings}, "sb3-dpg defaults, linear features", sb3_dpg_digest)
+                for name, settings in VARIANTS.items()
+            ]
+            runs.append(("ARS", *control.zoo_entry("ars", env_id), peer_digest))
+            for algo, hyperparameters, source, digest in runs:
+                specs.append(
+                    control.RunSpec(
+                        task=env_id,
+                        algo=algo,
+                        seed=seed,
+                        budget=budget,
+                        eval_every=budget // 2,  # the untrained policy, half-way and the end
+                        curve_episodes=5,
+                        final_episodes=control.FINAL_EPISODES,
+                        hyperparameters=hyperparameters,
+                        hyperparameter_source=source,
+                        library_digest=digest,
+                    )
+                )
+    return specs
+
+
+def table(records: list[dict[str, Any]]) -> str:
+    """:return: a markdown table: per task and algorithm, the untrained and the final return, and the times"""
+    lines = [
+        "| task | algorithm | seeds | untrained return | final return (95 % CI) | min over seeds | wall s | CPU s |",
+        "|---|---|---:|---:|---:|---:|---:|---:|",
+    ]
+    for row in control.summarise(records):
+        group = [record for record in records if (record["task"], record["algo"]) == (row["task"], row["algo"])]
+        untrained = np.mean([record["curve"][0]["return_mean"] for record in group])
+        worst = min(record["final_return_mean"] for record in group)
+        lines.append(
+            f"| {row['task']} | {row['algo']} | {row['seeds']} | {untrained:.1f} | "
+            f"{row['final_return_mean']:.1f} ± {row['final_return_ci95']:.1f} | {worst:.1f} | "
+            f"{row['wall_s_mean']:.1f} | {row['cpu_s_mean']:.1f} |"
+        )
+    return "\n".join(lines)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--seeds", type=int, default=5)
+    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--budget", type=int, default=50_000, help="env steps of every run")
+    args = parser.parse_args()
+    start = time.perf_counter()
+    specs = plan(args.seeds, args.budget)
+    records, _, failed = control.execute(specs, RESULTS, args.workers)
+    text = table(records)
+    machine = control.machine()
+    ars = [record for record in records if record["algo"] == "ARS"]
+    ars_sources = sorted({f"{record['task']}: {record['hyperparameter_source']}" for record in ars})
+    header = (
+        f"Generated by `python benchmarks/held_out.py --seeds {args.seeds} --budget {args.budget}` on "
+        f"{time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())} ({machine['cpu']}, {machine['cores']} cores); "
+        f"{len(records)} runs, {failed} failed, {(time.perf_counter() - start) / 60:.1f} min for this invocation. "
+        f"Each run: {args.budget} env steps; returns are undiscounted, of the deterministic policy, "
+        f"{control.FINAL_EPISODES} episodes; the untrained return is the learning curve's first point "
+        "(5 episodes). ARS's settings: " + "; ".join(ars_sources) + "."
+    )
+    RESULTS.mkdir(parents=True, exist_ok=True)
+    (RESULTS / "SUMMARY.md").write_text(f"# sb3-dpg on held-out tasks\n\n{header}\n\n{text}\n")
+    print(text)
+    if failed:
+        sys.exit(1)
+
+
+if __name__ == "__main__":
+    main()
