@@ -49,7 +49,30 @@ def test_the_plan_is_the_number_of_trials_learn_makes(kwargs, n_envs):
     env = make_vec_env("ToyMDP-v0", n_envs=n_envs, seed=0)
     model = NDPG(env, seed=0, **kwargs)
     model.learn(600)
-    assert model.n_trials == plan_trials(600, n_envs, horizon=20, **kwargs)
+    assert model.n_trials == model.planned_trials == plan_trials(600, n_envs, horizon=20, **kwargs)
+
+
+class EndsAfterFiveSteps(gym.Wrapper):
+    """The Toy MDP (time limit 20) with every episode ended after 5 steps, as a fallen pole ends one."""
+
+    def reset(self, **kwargs):
+        self.steps = 0
+        return self.env.reset(**kwargs)
+
+    def step(self, action):
+        observation, reward, terminated, truncated, info = self.env.step(action)
+        self.steps += 1
+        return observation, reward, terminated or self.steps >= 5, truncated, info
+
+
+def test_trials_shorter_than_the_time_limit_are_planned_again():
+    # The first plan assumes 20-step episodes: 30 trials in 600 steps. They last 5, so 120 are made, and
+    # the trust region's and the exploration's T follow: their schedules stay at their fraction of the steps.
+    env = make_vec_env(lambda: EndsAfterFiveSteps(gym.make("ToyMDP-v0")), n_envs=1, seed=0)
+    model = NDPG(env, seed=0)
+    assert model._planned_trials(600) == 30
+    model.learn(600)
+    assert model.n_trials == model.planned_trials == model.step_rule.total_trials == model.exploration.total_trials == 120
 
 
 class StepSizes(KVWriter):

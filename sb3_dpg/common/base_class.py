@@ -553,7 +553,7 @@ class LinearPolicyGradient(BaseAlgorithm):
         if self.exploration is not None:
             self.exploration.plan(planned_trials, self._episode_horizon() or self.n_steps)
         callback.on_training_start(locals(), globals())
-        trials_at_start = self.n_trials
+        trials_at_start, timesteps_at_start = self.n_trials, self.num_timesteps
         self._dump_due = False
         # The critic's systems are small: a second BLAS thread only adds hand-off cost, which under
         # load made one 201-unknown fit 300x slower (benchmarks/RESULTS.md, section d).
@@ -564,12 +564,37 @@ class LinearPolicyGradient(BaseAlgorithm):
                     break
                 self._update_current_progress_remaining(self.num_timesteps, total_timesteps)
                 self.train()
+                self._replan_trials(total_timesteps, trials_at_start, timesteps_at_start)
                 self._dump_due = (self.n_trials - trials_at_start) % log_interval == 0
         callback.on_training_end()  # a GreedyEvalCallback evaluates the final θ here
         if self._dump_due:
             self.dump_logs()
         self._record_train_diagnostics()  # the last update's values stay in the logger, as SB3's would
         return self
+
+    def _replan_trials(self, total_timesteps: int, trials_at_start: int, timesteps_at_start: int) -> None:
+        """
+        Plan ``T`` again from the length the trials of this ``learn`` have had so far.
+
+        The plan at the start assumes that every episode runs to the time limit. Where episodes end
+        sooner (a pole falls, a goal is reached) the step budget holds more trials, and what is tied to
+        ``T`` -- the trust region's averaging phase, the exploration's anneal, the critic's horizon --
+        would be over within the first few percent of the budget. Planned again, each stays at its
+        fraction of the env steps, as SB3's progress does (``_current_progress_remaining``). With trials
+        of a fixed length the plan does not change; the thesis's decay ``A/(1 + 10t/T)`` keeps its
+        first ``T``.
+        """
+        trials = self.n_trials - trials_at_start
+        if trials == 0:  # the first trial was skipped (on_nonfinite="skip")
+            return
+        per_trial = (self.num_timesteps - timesteps_at_start) / trials
+        planned = self.n_trials + math.ceil(max(total_timesteps - self.num_timesteps, 0) / per_trial)
+        if planned == self.planned_trials:
+            return
+        self.planned_trials = planned
+        self.step_rule.plan(planned)
+        if self.exploration is not None:
+            self.exploration.plan(planned, self._episode_horizon() or self.n_steps)
 
     def _planned_trials(self, timesteps: int) -> int:
         return plan_trials(timesteps, self.n_envs, self.n_episodes, self.n_steps, self._episode_horizon())
