@@ -59,6 +59,7 @@ import dataclasses
 import datetime
 import functools
 import hashlib
+import importlib.metadata
 import importlib.resources
 import importlib.util
 import json
@@ -1047,6 +1048,9 @@ def machine() -> dict[str, Any]:
         "gymnasium": gym.__version__,
         "sb3_dpg": sb3_dpg.__version__,
         "load_average_at_start": os.getloadavg(),
+        # Every installed distribution: two venvs built from the project's files on one machine gave
+        # different returns for the same run digest with the versions above equal (benchmarks/README.md).
+        "packages": dict(sorted((dist.metadata["Name"], dist.version) for dist in importlib.metadata.distributions())),
     }
 
 
