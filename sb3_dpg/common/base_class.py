@@ -548,10 +548,7 @@ class LinearPolicyGradient(BaseAlgorithm):
         total_timesteps, callback = self._setup_learn(
             total_timesteps, callback, reset_num_timesteps, tb_log_name, progress_bar
         )
-        self.planned_trials = planned_trials = self.n_trials + self._planned_trials(total_timesteps - self.num_timesteps)
-        self.step_rule.plan(planned_trials)
-        if self.exploration is not None:
-            self.exploration.plan(planned_trials, self._episode_horizon() or self.n_steps)
+        self._plan(self.n_trials + self._planned_trials(total_timesteps - self.num_timesteps))
         callback.on_training_start(locals(), globals())
         trials_at_start, timesteps_at_start = self.n_trials, self.num_timesteps
         self._dump_due = False
@@ -589,12 +586,15 @@ class LinearPolicyGradient(BaseAlgorithm):
             return
         per_trial = (self.num_timesteps - timesteps_at_start) / trials
         planned = self.n_trials + math.ceil(max(total_timesteps - self.num_timesteps, 0) / per_trial)
-        if planned == self.planned_trials:
-            return
-        self.planned_trials = planned
-        self.step_rule.plan(planned)
+        if planned != self.planned_trials:
+            self._plan(planned)
+
+    def _plan(self, planned_trials: int) -> None:
+        """Set ``T``, the planned number of trials, and tell the step rule and the exploration."""
+        self.planned_trials = planned_trials
+        self.step_rule.plan(planned_trials)
         if self.exploration is not None:
-            self.exploration.plan(planned, self._episode_horizon() or self.n_steps)
+            self.exploration.plan(planned_trials, self._episode_horizon() or self.n_steps)
 
     def _planned_trials(self, timesteps: int) -> int:
         return plan_trials(timesteps, self.n_envs, self.n_episodes, self.n_steps, self._episode_horizon())
