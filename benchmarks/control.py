@@ -102,7 +102,12 @@ from sb3_dpg_envs.wrappers import reward_factor_of
 
 REPOSITORY = Path(__file__).resolve().parent.parent
 
+#: Linear features of the observation, with their default baseline (quadratic in the observation).
 LINEAR = dict(features="linear")
+#: Linear features with the linear baseline ``[s, 1]``. Chosen on InvertedPendulum-v5 itself, whose value
+#: comes from termination: NDPG reached 867 ± 181 with it and 287 ± 233 with the default quadratic
+#: baseline (20k steps, seeds 0-9, ``docs/site/features.md``).
+LINEAR_BASELINE = dict(features="linear", value_features="policy")
 LINEAR_NO_BIAS = dict(features="linear", features_kwargs=dict(bias=False))
 #: The angle from (cos θ, sin θ): a 13 × 13 RBF grid over (θ, θ̇) with wrapped distance. Chosen on Pendulum-v1
 #: itself, among 9 × 9, 11 × 11, 13 × 13, 15 × 15 and 15 × 11 grids (NDPG's defaults, 100k steps).
@@ -136,7 +141,7 @@ class Task:
 TASKS: dict[str, Task] = {
     "Pendulum-v1": Task("classic", 20_000, PENDULUM_FEATURES),
     "MountainCarContinuous-v0": Task("classic", 50_000, dict(features_kwargs=dict(n_centres=5))),
-    "InvertedPendulum-v5": Task("mujoco", 20_000, LINEAR, curve_episodes=5),  # unbounded observations
+    "InvertedPendulum-v5": Task("mujoco", 20_000, LINEAR_BASELINE, curve_episodes=5),  # unbounded observations
     "Swimmer-v5": Task("mujoco", 50_000, LINEAR, curve_episodes=5),
     "ToyMDP-v0": Task("thesis", 4_000, {}),
     "ToyMDPSmallReward-v0": Task("thesis", 4_000, {}),

@@ -1,24 +1,32 @@
 """
-The shared defaults on tasks they were not chosen on: NDPG on MuJoCo tasks that are in neither the
-control benchmark nor any issue, against sb3-contrib's ARS with rl-zoo's settings.
+The shared defaults on tasks outside the control benchmark: NDPG on MuJoCo tasks that are in neither
+the control benchmark nor any issue, against sb3-contrib's ARS with rl-zoo's settings.
 
     python benchmarks/held_out.py [--seeds 5] [--workers 2] [--budget 50000]
 
-No default, feature map or benchmark entry of sb3-dpg was chosen on these tasks; their feature map is
-the one the benchmark gives every MuJoCo task (linear features of the observation, normalised online).
+No learning-rule default of sb3-dpg was chosen on these tasks. One feature default was: the quadratic
+baseline of linear features (``LinearFeatures.default_baseline``) was chosen on Reacher,
+InvertedDoublePendulum, HalfCheetah and Hopper (this study's first four tasks, where NDPG with the linear
+baseline ended below its untrained policy on HalfCheetah and Hopper) and on Walker2d and Pusher, which
+it then added; so for the baseline these tasks are no longer held out, and the ``NDPG linear baseline``
+rows show what the choice changed. The feature map is the one the benchmark gives Swimmer: linear
+features of the raw observation, with their default baseline.
+
 Each run is one of ``control.py``'s: the same evaluation (20 deterministic episodes on separately seeded
 envs at the end, the untrained policy and the half-way one on 5 episodes), the same timing and the
 same result files, under ``benchmarks/held_out_results/``; a run whose file exists is not rerun.
 
 - ``NDPG``: the class's defaults.
+- ``NDPG linear baseline``: the defaults with the linear baseline ``[s, 1]`` (``value_features="policy"``),
+  the default before the quadratic one.
 - ``NDPG instruments=noise``: the critic's action features instrumented by the behaviour noise
   (``critic_instruments="noise"``, an option).
 - ``NDPG σ=0.4``: the defaults but a fixed white behaviour σ of 0.4 half-widths (the best fixed σ on
-  Swimmer-v5).
+  Swimmer-v5 with the linear baseline).
 - ``ARS``: rl-zoo's entry for the env (or for another version of it), else rl-zoo's ``default``,
   as in ``control.py``. SAC and TD3 are left out: at these budgets one run costs them minutes per task.
 
-It prints a table and writes it to ``benchmarks/held_out_results/SUMMARY.md``. About 25 minutes on 2
+It prints a table and writes it to ``benchmarks/held_out_results/SUMMARY.md``. About 40 minutes on 2
 cores at the default 5 seeds and 50k steps; needs the ``bench`` extra.
 """
 
@@ -36,11 +44,13 @@ import stable_baselines3
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import control  # the benchmark's runs, evaluation and peers' settings
 
-#: The tasks: in no issue, not in ``control.TASKS``, and no setting of sb3-dpg was chosen on them.
-TASKS = ("Reacher-v5", "InvertedDoublePendulum-v5", "HalfCheetah-v5", "Hopper-v5")
+#: The tasks: in no issue and not in ``control.TASKS``; no learning-rule setting of sb3-dpg was chosen on them
+#: (the baseline of linear features was: see the module's docstring).
+TASKS = ("Reacher-v5", "InvertedDoublePendulum-v5", "HalfCheetah-v5", "Hopper-v5", "Walker2d-v5", "Pusher-v5")
 #: sb3-dpg's variants: the run's name (its class, then a label) and its settings beyond the features.
 VARIANTS: dict[str, dict[str, Any]] = {
     "NDPG": {},
+    "NDPG linear baseline": {"policy_kwargs": control.LINEAR_BASELINE},
     "NDPG instruments=noise": {"critic_instruments": "noise"},
     "NDPG σ=0.4": {"behaviour_std": 0.4},
 }

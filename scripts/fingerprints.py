@@ -59,7 +59,15 @@ CASES: dict[str, tuple[Any, ...]] = {
         ),
         2000,
     ),
-    "DPG linear features": (lambda: thesis(DPG, "ToyMDP-v0", seed=0, policy_kwargs=dict(features="linear")), 2000),
+    # Recorded when [φ, 1] was every map's default baseline; linear features now default to a quadratic one.
+    "DPG linear features": (
+        lambda: thesis(DPG, "ToyMDP-v0", seed=0, policy_kwargs=dict(features="linear", value_features="policy")),
+        2000,
+    ),
+    "DPG linear features, quadratic baseline": (
+        lambda: thesis(DPG, "ToyMDP-v0", seed=0, policy_kwargs=dict(features="linear")),
+        2000,
+    ),
     "DPG pendulum": (lambda: thesis(DPG, "Pendulum-v1", seed=0), 2000, dict(eval_freq=5)),
     "NDPG recursive critic": (lambda: thesis(NDPG, "ToyMDP-v0", seed=0, critic_recursive=True), 2000),
     "SPG off-policy": (lambda: thesis(SPG, "ToyMDP-v0", seed=0, behaviour_std=0.3), 2000),

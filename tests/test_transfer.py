@@ -650,7 +650,7 @@ def _bandit_fit(
         critic_curvature=True,
         critic_forgetting=0.0,
         critic_reward_centering=True,
-        **policy_kwargs,
+        **{"value_features": "policy", **policy_kwargs},  # Q's baseline is the constant 2
     )
     rng = np.random.default_rng(0)
     observations = rng.uniform(-1, 1, (n_samples, 2))
@@ -737,3 +737,77 @@ def test_a_model_saved_with_one_curvature_feature_for_two_actions_still_loads(tm
     np.testing.assert_array_equal(loaded.policy.critic.weights, model.policy.critic.weights)
     loaded.learn(300, reset_num_timesteps=False)
     assert np.isfinite(loaded.policy.theta).all() and not np.array_equal(loaded.policy.theta, model.policy.theta)
+
+
+# ------------------------------------------------------------------------------------------ baseline
+
+
+def test_linear_features_default_to_a_quadratic_baseline() -> None:
+    from sb3_dpg.common.features import (
+        QUADRATIC_BASELINE_DIMS,
+        LinearFeatures,
+        PolynomialFeatures,
+        TransformedFeatures,
+        make_feature_map,
+    )
+    from sb3_dpg.dpg.policies import LinearDeterministicPolicy
+
+    box = gym.spaces.Box(-np.inf, np.inf, (3,))
+    actions = gym.spaces.Box(-1.0, 1.0, (1,))
+    quadratic = LinearDeterministicPolicy(box, actions, features="linear").value_map
+    assert isinstance(quadratic, PolynomialFeatures) and quadratic.n_features == 6 + 3 + 1
+    # "policy": the features themselves, which have their constant.
+    policy = LinearDeterministicPolicy(box, actions, features="linear", value_features="policy")
+    assert policy.value_map is policy.feature_map
+    without_bias = LinearDeterministicPolicy(box, actions, features="linear", features_kwargs=dict(bias=False))
+    assert without_bias.value_map.n_features == 10
+    # Beyond QUADRATIC_BASELINE_DIMS the quadratic would be too large: [s, 1].
+    wide = LinearFeatures(QUADRATIC_BASELINE_DIMS + 1)
+    assert wide.default_baseline() is wide
+    # On a fixed transform of the observation the baseline is the quadratic of the transformed one.
+    normalised = make_feature_map("linear", box, normalize=True, obs_scale=2.0)
+    baseline = normalised.default_baseline()
+    assert isinstance(normalised, TransformedFeatures) and isinstance(baseline, TransformedFeatures)
+    observations = np.random.default_rng(0).normal(size=(5, 3))
+    np.testing.assert_allclose(baseline(observations), PolynomialFeatures(3)(normalised.transform(observations)))
+    # Every other map keeps [φ, 1].
+    rbf = LinearDeterministicPolicy(gym.spaces.Box(-1.0, 1.0, (2,)), actions)
+    assert rbf.value_map.n_features == rbf.feature_map.n_features + 1
+    with pytest.raises(ValueError, match="features_kwargs instead"):
+        LinearDeterministicPolicy(
+            box, actions, features="linear", value_features="policy", value_features_kwargs=dict(bias=False)
+        )
+
+
+def test_the_quadratic_baseline_finds_the_lqr_gain_that_the_linear_one_misses() -> None:
+    # A linear baseline's gradient in s' is a constant, so the critic's slope is that of r + γvᵀs': it sees the
+    # action's cost but not the quadratic cost of the state it leads to, and the learned gain is far off.
+    from sb3_dpg_envs.lqr import gain_of, optimal_gain, relative_gain_error
+
+    def gain_error(value_features: str | None, seed: int) -> float:
+        features = dict(features="linear", features_kwargs=dict(bias=False), value_features=value_features)
+        model = NDPG("LQR1D-v0", seed=seed, policy_kwargs=features).learn(3000)
+        return relative_gain_error(gain_of(model), optimal_gain("LQR1D-v0", model.gamma).gain)
+
+    assert max(gain_error(None, seed) for seed in range(3)) < 0.03
+    assert min(gain_error("policy", seed) for seed in range(3)) > 0.1
+
+
+def test_a_model_saved_with_the_linear_baseline_default_loads_with_it(tmp_path) -> None:
+    # Before linear features had a quadratic default baseline, value_features=None meant [s, 1].
+    model = NDPG("LQR1D-v0", seed=0, policy_kwargs=dict(features="linear", value_features="policy")).learn(300)
+    model.policy_kwargs["value_features"] = None  # what such a file records
+    model.save(tmp_path / "linear_baseline")
+    loaded = NDPG.load(tmp_path / "linear_baseline", env=gym.make("LQR1D-v0"))
+    assert loaded.policy.value_map is loaded.policy.feature_map
+    assert loaded.policy._constructor_kwargs["value_features"] == "policy"
+    np.testing.assert_array_equal(loaded.policy.theta, model.policy.theta)
+    np.testing.assert_array_equal(loaded.policy.critic.weights, model.policy.critic.weights)
+    loaded.learn(300, reset_num_timesteps=False)
+    assert np.isfinite(loaded.policy.theta).all()
+    # A file saved with the new default loads with it.
+    fresh = NDPG("LQR1D-v0", seed=0, policy_kwargs=dict(features="linear")).learn(300)
+    fresh.save(tmp_path / "quadratic_baseline")
+    reloaded = NDPG.load(tmp_path / "quadratic_baseline")
+    assert reloaded.policy.value_map.n_features == 3
+    np.testing.assert_array_equal(reloaded.policy.critic.weights, fresh.policy.critic.weights)

@@ -31,6 +31,10 @@ from gymnasium import spaces
 #: (``(n·m + n_ψ)²`` floats), so this only catches grids that would exhaust memory while being built.
 MAX_FEATURES = 100_000
 
+#: Observation dimensions up to which linear features get a quadratic default baseline (496 features at
+#: 30 dimensions; see :meth:`LinearFeatures.default_baseline`).
+QUADRATIC_BASELINE_DIMS = 30
+
 
 class FeatureMap(ABC):
     """
@@ -58,6 +62,13 @@ class FeatureMap(ABC):
     def arrays(self) -> dict[str, np.ndarray]:
         """:return: the named arrays that define this map (saved with the model)."""
         return {}
+
+    def default_baseline(self) -> FeatureMap:
+        """
+        :return: the baseline ``ψ`` of a policy on these features that is given none: ``[φ, 1]``, or ``φ``
+            itself where it already has a constant (a second one would make the critic's system singular)
+        """
+        return self if self.has_constant else WithBias(self)
 
 
 def _check_count(count: int, what: str, alternatives: str) -> None:
@@ -600,6 +611,7 @@ class LinearFeatures(FeatureMap):
     """
 
     def __init__(self, obs_dim: int, bias: bool = True) -> None:
+        self.obs_dim = int(obs_dim)
         self.bias = bias
         self.n_features = obs_dim + int(bias)
 
@@ -613,6 +625,24 @@ class LinearFeatures(FeatureMap):
         if not self.bias:
             return obs.copy()
         return np.concatenate([obs, np.ones((obs.shape[0], 1))], axis=1)
+
+    def default_baseline(self) -> FeatureMap:
+        """
+        A quadratic form of the observation, ``ψ(s) = [s_i s_j for i ≤ j, s, 1]`` (:class:`PolynomialFeatures`
+        of degree 2), up to :data:`QUADRATIC_BASELINE_DIMS` observation dimensions; ``[s, 1]`` beyond.
+
+        With behaviour noise independent of the state, LSTD-Q's compatible weights are the slope in the
+        action of ``r + γψ(s')ᵀv`` (the noise's rows of the fixed point), so the baseline's gradient in
+        ``s'`` is all the critic says about the future. With ``ψ = [s, 1]`` that gradient is the constant
+        ``v``: at every state the critic asks the policy to push the next state further along ``v``, a
+        direction with no maximum. On HalfCheetah-v5 NDPG so learned large actions that hold a posture and
+        earn only the control cost (-136 after 50k steps, 3 seeds, against 0 untrained); with the quadratic
+        baseline, -2. Where the value comes from termination (InvertedPendulum-v5) a linear baseline did
+        better; pass ``value_features="policy"`` for it (``docs/site/features.md`` has the measurements).
+        """
+        if self.obs_dim > QUADRATIC_BASELINE_DIMS:
+            return super().default_baseline()
+        return PolynomialFeatures(self.obs_dim, degree=2)
 
 
 class CallableFeatures(FeatureMap):
@@ -811,6 +841,15 @@ class TransformedFeatures(FeatureMap):
 
     def arrays(self) -> dict[str, np.ndarray]:
         return self.base.arrays()
+
+    def default_baseline(self) -> FeatureMap:
+        """:return: the base map's default baseline, on the same transform of the observation"""
+        baseline = self.base.default_baseline()
+        if baseline is self.base:
+            return self
+        if isinstance(baseline, WithBias) and baseline.base is self.base:
+            return WithBias(self)
+        return TransformedFeatures(self.transform, baseline)
 
 
 # ------------------------------------------------------------------------------------------------

@@ -18,6 +18,9 @@ from stable_baselines3.common.utils import is_vectorized_observation
 from sb3_dpg.common.features import FeatureMap, WithBias, check_observation_space, make_feature_map
 from sb3_dpg.common.lstd import CriticFit, LSTDQCritic
 
+#: ``value_features`` that names the policy's own features, plus a constant, as the baseline.
+POLICY_BASELINE = "policy"
+
 
 def check_action_space(action_space: spaces.Space) -> None:
     """
@@ -51,8 +54,11 @@ class LinearPolicy(BasePolicy):
     :param lr_schedule: unused (SB3 signature); the step rule lives in the algorithm
     :param features: the policy features ``φ``: ``"rbf"``, ``"linear"``, a FeatureMap or a callable
     :param features_kwargs: keyword arguments of the feature map
-    :param value_features: the baseline features ``ψ``; ``None`` means ``[φ(s), 1]`` (or ``φ`` itself
-        when it already has a constant, as ``"linear"`` does)
+    :param value_features: the baseline features ``ψ``: a feature map's name, a FeatureMap or a callable;
+        ``"policy"``: ``[φ(s), 1]`` (or ``φ`` itself when it already has a constant); ``None``: the policy
+        features' default baseline (:meth:`~sb3_dpg.common.features.FeatureMap.default_baseline`), which is
+        ``"policy"`` for every map but ``"linear"``, whose default is quadratic (files saved before it
+        load with the linear baseline they were trained with)
     :param value_features_kwargs: keyword arguments of the baseline feature map
     :param init_scale: θ is drawn from ``U[-init_scale, init_scale]`` (0 gives zeros)
     :param gamma: discount factor of the critic
@@ -95,14 +101,7 @@ class LinearPolicy(BasePolicy):
             raise ValueError(f"init_scale must be >= 0, got {init_scale}")
         rng = np.random.default_rng(seed)
         self.feature_map: FeatureMap = make_feature_map(features, observation_space, rng, **(features_kwargs or {}))
-        if value_features is not None:
-            self.value_map: FeatureMap = make_feature_map(
-                value_features, observation_space, rng, **(value_features_kwargs or {})
-            )
-        elif self.feature_map.has_constant:
-            self.value_map = self.feature_map  # already has its constant: a second one would make A singular
-        else:
-            self.value_map = WithBias(self.feature_map)
+        self.value_map: FeatureMap = self._make_value_map(value_features, value_features_kwargs, observation_space, rng)
         self._value_extends_policy = isinstance(self.value_map, WithBias) and self.value_map.base is self.feature_map
         self.n_features = self.feature_map.n_features
         self.action_dim = int(action_space.shape[0])
@@ -144,6 +143,25 @@ class LinearPolicy(BasePolicy):
                 self._register_numpy_buffer(f"value_features_{name}", array)
         self._register_critic_buffers()
 
+    def _make_value_map(
+        self,
+        value_features: Any,
+        value_features_kwargs: dict[str, Any] | None,
+        observation_space: spaces.Space,
+        rng: np.random.Generator,
+    ) -> FeatureMap:
+        """:return: the baseline feature map (see ``value_features``)"""
+        if value_features is None:
+            return self.feature_map.default_baseline()
+        if value_features == POLICY_BASELINE:
+            if value_features_kwargs:
+                raise ValueError(
+                    f"value_features={POLICY_BASELINE!r} is the policy's own features (plus a constant) and takes "
+                    f"no value_features_kwargs, got {value_features_kwargs}; set features_kwargs instead"
+                )
+            return FeatureMap.default_baseline(self.feature_map)
+        return make_feature_map(value_features, observation_space, rng, **(value_features_kwargs or {}))
+
     def _make_critic(
         self, gamma: float, ridge: float, forgetting: float, recursive: bool, reward_centering: bool
     ) -> LSTDQCritic:
@@ -163,17 +181,35 @@ class LinearPolicy(BasePolicy):
             self._register_numpy_buffer(f"critic_{name}", array)
 
     def load_state_dict(self, state_dict: Any, strict: bool = True, assign: bool = False) -> Any:
-        # A file saved before the curvature features were a matrix has one, ½‖a - μ‖²; with one action the two agree.
         saved = state_dict.get("critic_weights")
+        # A file saved before linear features had a quadratic default baseline was trained with [φ, 1].
+        if self._constructor_kwargs["value_features"] is None and saved is not None:
+            policy_baseline = FeatureMap.default_baseline(self.feature_map)
+            action_features = self.n_params + self.n_curvature_features
+            isotropic = self.n_params + 1
+            if (
+                self.value_map is not policy_baseline
+                and policy_baseline.n_features != self.value_map.n_features
+                and (len(saved) in (action_features + policy_baseline.n_features, isotropic + policy_baseline.n_features))
+            ):
+                self._constructor_kwargs["value_features"] = POLICY_BASELINE
+                self.value_map = policy_baseline
+                self._value_extends_policy = isinstance(policy_baseline, WithBias)
+                self._rebuild_critic()
+        # A file saved before the curvature features were a matrix has one, ½‖a - μ‖²; with one action the two agree.
         isotropic_size = self.n_params + 1 + self.value_map.n_features
         if self.critic_curvature is True and self.action_dim > 1 and saved is not None and len(saved) == isotropic_size:
             self.critic_curvature = self._constructor_kwargs["critic_curvature"] = "isotropic"
-            critic = self.critic
-            self.critic = self._make_critic(
-                critic.gamma, critic.ridge, critic.forgetting, critic.recursive, critic.reward_centering
-            )
-            self._register_critic_buffers()
+            self._rebuild_critic()
         return super().load_state_dict(state_dict, strict, assign)
+
+    def _rebuild_critic(self) -> None:
+        """A new critic with the current one's settings, for the current features (before loading a file)."""
+        critic = self.critic
+        self.critic = self._make_critic(
+            critic.gamma, critic.ridge, critic.forgetting, critic.recursive, critic.reward_centering
+        )
+        self._register_critic_buffers()
 
     def _register_numpy_buffer(self, name: str, array: np.ndarray) -> None:
         # th.from_numpy shares memory: in-place numpy updates are what state_dict() saves, and
