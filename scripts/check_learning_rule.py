@@ -35,7 +35,12 @@ The evidence behind the pieces of the shared learning rule, printed as tables.
    Swimmer-v5 (50k steps, 20 seeds), MountainCarContinuous-v0 (50k steps, 8 seeds), and Pendulum-v1 (100k
    steps, 6 seeds) over the 200 episodes after the first 20.
 
-About 55 minutes on 2 cores (part 5 about 12, part 6 about 7, part 7 about 20); needs the ``bench`` extra, as
+8. **The baseline of linear features** (``LinearFeatures.default_baseline``): NDPG's mean return over 20
+   deterministic episodes with the quadratic baseline (the default) and with the linear one
+   (``value_features="policy"``), paired by seed: InvertedPendulum-v5 (20k steps, 10 seeds) and Swimmer-v5
+   (50k steps, 10 seeds). ``benchmarks/held_out.py`` has six more MuJoCo tasks with both.
+
+About 60 minutes on 2 cores (part 5 about 12, part 6 about 7, part 7 about 20, part 8 about 4); needs the ``bench`` extra, as
 ``benchmarks/control.py`` does, whose task definitions (feature maps, the LQRs' γ) it reuses.
 """
 
@@ -142,7 +147,9 @@ def final_returns(env_id: str, budget: int, kwargs: dict[str, Any], seed: int, m
 
     from sb3_dpg import NDPG
 
-    model = NDPG(env_id, seed=seed, policy_kwargs=control.TASKS[env_id].policy_kwargs, **kwargs).learn(budget)
+    kwargs = dict(kwargs)
+    policy_kwargs = {**control.TASKS[env_id].policy_kwargs, **kwargs.pop("policy_kwargs", {})}
+    model = NDPG(env_id, seed=seed, policy_kwargs=policy_kwargs, **kwargs).learn(budget)
     env = Monitor(gym.make(env_id))
     env.reset(seed=10_000 + seed)
     means = [float(evaluate_policy(model, env, n_eval_episodes=20, deterministic=True)[0])]
@@ -280,23 +287,31 @@ def print_critic_instruments(pool: concurrent.futures.Executor) -> None:
     print_paired(pool, "critic_instruments", ("noise", "features"), (("Pendulum-v1", 100_000, 6),), more_episodes=200)
 
 
+def print_baselines(pool: concurrent.futures.Executor) -> None:
+    print("8. The baseline of linear features: quadratic (the default) or linear ([s, 1], value_features='policy')")
+    tasks = (("InvertedPendulum-v5", 20_000, 10), ("Swimmer-v5", 50_000, 10))
+    print_paired(pool, "value_features", ("quadratic", "policy"), tasks, of_the_policy=True)
+
+
 def print_paired(
     pool: concurrent.futures.Executor,
     setting: str,
     values: tuple[str, str],
     tasks: tuple[tuple[str, int, int], ...],
     more_episodes: int = 0,
+    of_the_policy: bool = False,
 ) -> None:
     """
     Print NDPG's final returns with each of two values of ``setting``, and their difference paired by seed:
     over 20 deterministic episodes, or with ``more_episodes`` over that many further episodes of the same policy.
+    ``of_the_policy``: ``setting`` is one of the policy's keyword arguments (on top of the task's feature map).
     """
     episodes = f"the {more_episodes} episodes after 20" if more_episodes else "20 deterministic episodes"
     print(f"NDPG, mean return of {episodes} (mean ± 95 % CI, min), paired by seed")
     for env_id, budget, n_seeds in tasks:
         returns = {}
         for value in values:
-            kwargs, n = {setting: value}, n_seeds
+            kwargs, n = ({"policy_kwargs": {setting: value}} if of_the_policy else {setting: value}), n_seeds
             results = pool.map(final_returns, [env_id] * n, [budget] * n, [kwargs] * n, range(n), [more_episodes] * n)
             returns[value] = array = np.array([means[-1] for means in results])
             print(f"{env_id:<25} {value:<10} {_mean_and_ci(list(array))}  min {array.min():.1f}")
@@ -308,7 +323,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--seeds", type=int, default=6, help="seeds of parts 3 and 4 (part 1 runs 12, part 2 25)")
     parser.add_argument("--workers", type=int, default=2)
-    parser.add_argument("--parts", default="1,2,3,4,5,6,7", help="which tables to print, e.g. 1,3")
+    parser.add_argument("--parts", default="1,2,3,4,5,6,7,8", help="which tables to print, e.g. 1,3")
     args = parser.parse_args()
     parts = {int(part) for part in args.parts.split(",")}
     seeds = range(args.seeds)
@@ -321,6 +336,7 @@ def main() -> None:
             (5, lambda: print_exploration_returns(pool)),
             (6, lambda: print_critic_actions(pool)),
             (7, lambda: print_critic_instruments(pool)),
+            (8, lambda: print_baselines(pool)),
         ):
             if part in parts:
                 table()
