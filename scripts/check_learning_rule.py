@@ -38,7 +38,8 @@ The evidence behind the pieces of the shared learning rule, printed as tables.
 8. **The baseline of linear features** (``LinearFeatures.default_baseline``): NDPG's mean return over 20
    deterministic episodes with the quadratic baseline (the default) and with the linear one
    (``value_features="policy"``), paired by seed: InvertedPendulum-v5 (20k steps, 10 seeds) and Swimmer-v5
-   (50k steps, 10 seeds). ``benchmarks/held_out.py`` has six more MuJoCo tasks with both.
+   (50k steps, 10 seeds); and the gain error on ``LQR1D-v0`` and ``LQR2D-v0`` (15k steps, seeds 0-2) with
+   linear features without bias and each baseline. ``benchmarks/held_out.py`` has six more MuJoCo tasks with both.
 
 About 60 minutes on 2 cores (part 5 about 12, part 6 about 7, part 7 about 20, part 8 about 4); needs the ``bench`` extra, as
 ``benchmarks/control.py`` does, whose task definitions (feature maps, the LQRs' γ) it reuses.
@@ -132,7 +133,8 @@ def lqr_gain_error(env_id: str, budget: int, kwargs: dict[str, Any], seed: int) 
     from sb3_dpg import NDPG
     from sb3_dpg_envs.lqr import gain_of, optimal_gain, relative_gain_error
 
-    model = NDPG(env_id, seed=seed, policy_kwargs=LQR_POLICY, **kwargs).learn(budget)
+    kwargs = dict(kwargs)
+    model = NDPG(env_id, seed=seed, policy_kwargs=kwargs.pop("policy_kwargs", LQR_POLICY), **kwargs).learn(budget)
     return relative_gain_error(gain_of(model), optimal_gain(gym.make(env_id).unwrapped, control.LQR_GAMMA).gain)
 
 
@@ -289,6 +291,13 @@ def print_critic_instruments(pool: concurrent.futures.Executor) -> None:
 
 def print_baselines(pool: concurrent.futures.Executor) -> None:
     print("8. The baseline of linear features: quadratic (the default) or linear ([s, 1], value_features='policy')")
+    print("NDPG gain error with linear features without bias, seeds 0-2")
+    for env_id, budget in (("LQR1D-v0", 15_000), ("LQR2D-v0", 15_000)):
+        for baseline in (None, "policy"):
+            kwargs = {"policy_kwargs": {**control.LINEAR_NO_BIAS, "value_features": baseline}}
+            errors = list(pool.map(lqr_gain_error, [env_id] * 3, [budget] * 3, [kwargs] * 3, range(3)))
+            label = "quadratic (default)" if baseline is None else "[s, 1]"
+            print(f"{env_id} {budget:>6} {label:<20} " + " ".join(f"{100 * e:.2f}%" for e in errors))
     tasks = (("InvertedPendulum-v5", 20_000, 10), ("Swimmer-v5", 50_000, 10))
     print_paired(pool, "value_features", ("quadratic", "policy"), tasks, of_the_policy=True)
 

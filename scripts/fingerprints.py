@@ -8,7 +8,8 @@ check them with another (same machine: other BLAS builds may round differently):
     python scripts/fingerprints.py --write scripts/fingerprints.json   # e.g. on the commit before
     python scripts/fingerprints.py --check scripts/fingerprints.json   # after: prints any difference
 
-``scripts/fingerprints.json`` was written by commit 31e0482 (before the hot-path work of issue 5). The
+``scripts/fingerprints.json`` was written by commit 31e0482 (before the hot-path work of issue 5); the case
+"DPG linear features, quadratic baseline" was added when linear features got that default baseline. The
 cases run each class on its ``thesis_settings`` (the settings of the thesis's reproduction, which the
 figure recipes pin), so they still match after the class defaults became the shared ones.
 """
