@@ -126,12 +126,15 @@ class Task:
     :param policy_kwargs: the sb3-dpg classes' ``policy_kwargs`` (the feature map); ``{}`` keeps
         the defaults (RBF centres over the observation box)
     :param curve_episodes: evaluation episodes per learning-curve point
+    :param features_chosen_here: how the feature map was chosen on this task itself, if it was (the
+        report prints it next to the map, so that its numbers are labelled as tuned on the task)
     """
 
     group: str
     budget: int
     policy_kwargs: dict[str, Any]
     curve_episodes: int = 10
+    features_chosen_here: str = ""
 
 
 #: The tasks, keyed by env id: the one place where the sb3-dpg feature maps are chosen.
@@ -139,9 +142,23 @@ class Task:
 #: (50k); 20k/50k for the MuJoCo tasks (a fraction of rl-zoo's 1M, to keep the peers affordable);
 #: the thesis's 200 trials (one episode each) for its MDPs; 200 episodes (400 for 4-D) for the LQRs.
 TASKS: dict[str, Task] = {
-    "Pendulum-v1": Task("classic", 20_000, PENDULUM_FEATURES),
+    "Pendulum-v1": Task(
+        "classic",
+        20_000,
+        PENDULUM_FEATURES,
+        features_chosen_here="the grid was chosen on Pendulum-v1 itself, among five, with NDPG's defaults at 100k steps",
+    ),
     "MountainCarContinuous-v0": Task("classic", 50_000, dict(features_kwargs=dict(n_centres=5))),
-    "InvertedPendulum-v5": Task("mujoco", 20_000, LINEAR_BASELINE, curve_episodes=5),  # unbounded observations
+    "InvertedPendulum-v5": Task(  # unbounded observations
+        "mujoco",
+        20_000,
+        LINEAR_BASELINE,
+        curve_episodes=5,
+        features_chosen_here=(
+            "the linear baseline was chosen on InvertedPendulum-v5 itself: NDPG reached 287 ± 233 with the "
+            "default quadratic one, 10 seeds, `scripts/check_learning_rule.py --parts 8`"
+        ),
+    ),
     "Swimmer-v5": Task("mujoco", 50_000, LINEAR, curve_episodes=5),
     "ToyMDP-v0": Task("thesis", 4_000, {}),
     "ToyMDPSmallReward-v0": Task("thesis", 4_000, {}),
@@ -938,6 +955,7 @@ def report(
             f"## {env_id}",
             "",
             f"Budget {next(iter(rows.values()))['budget']:,} env steps; sb3-dpg `policy_kwargs={task.policy_kwargs}`"
+            + (f" ({task.features_chosen_here})" if task.features_chosen_here else "")
             + (f"; rewards ×{factor:g} during training, returns ÷{factor:g} here" if factor != 1.0 else "")
             + ".",
             "",
