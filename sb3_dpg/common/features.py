@@ -636,10 +636,10 @@ class LinearFeatures(FeatureMap):
         ``s'`` is all the critic says about the future. With ``ψ = [s, 1]`` that gradient is the constant
         ``v``: at every state the critic asks the policy to push the next state further along ``v``, a
         direction with no maximum. On HalfCheetah-v5 NDPG so learned large actions that hold a posture and
-        earn only the control cost (-139.0 after 50k steps, 3 seeds, against -0.1 untrained); with the
-        quadratic baseline, -2.5 (``benchmarks/held_out.py``). Where the value comes from termination
-        (InvertedPendulum-v5) a linear baseline did better; pass ``value_features="policy"`` for it
-        (``docs/site/features.md`` has the measurements).
+        earn only the control cost (-156.1 after 50k steps, 5 seeds, against -0.1 untrained); with the
+        quadratic baseline, 226.7, the lowest seed -6.9 (``benchmarks/held_out.py``). On InvertedPendulum-v5,
+        whose value comes from termination, and on Walker2d-v5 the linear baseline did better; pass
+        ``value_features="policy"`` for it (``docs/site/features.md`` has the measurements).
         """
         if self.obs_dim > QUADRATIC_BASELINE_DIMS:
             return super().default_baseline()
