@@ -503,6 +503,7 @@ def run_one(spec: RunSpec, results_dir: Path) -> dict[str, Any]:
             "cpu_s": cpu - curve.eval_cpu,
             "eval_wall_s": curve.eval_wall,
             "torch_threads": th.get_num_threads(),
+            "packages_digest": packages_digest(),
             "curve": curve.points,
         }
         if spec.task in TASKS and TASKS[spec.task].group == "lqr":  # held_out.py runs tasks of its own
@@ -910,7 +911,7 @@ def report(
         f"{m['stable_baselines3']}, sb3-contrib {m['sb3_contrib']}, rl_zoo3 {m['rl_zoo3']}, sb3-dpg {m['sb3_dpg']}). "
         f"This invocation took {meta['runtime_s'] / 60:.1f} min ({meta['runs_done']} runs done, {meta['runs_skipped']} "
         f"found done, {meta['runs_failed']} failed); the {meta['runs_reported']} runs reported took "
-        f"{total_run_s / 60:.1f} min of wall time in all. "
+        f"{total_run_s / 60:.1f} min of wall time in all. {environments_sentence(records)} "
         "Data: `control_results/` (`results.json`, `runs.csv`, `curves.csv`, `summary.csv`).",
         "",
         "## Protocol",
@@ -1049,6 +1050,28 @@ def welch_p_less(row: dict[str, Any], other: dict[str, Any], key: str, sign: flo
         return 0.0 if difference < 0 else 1.0
     test = scipy.stats.ttest_ind_from_stats(difference, std_row, n, 0.0, std_other, m, equal_var=False, alternative="less")
     return float(test.pvalue)
+
+
+def packages_digest() -> str:
+    """:return: a digest of every installed distribution and its version, recorded with each run"""
+    listing = sorted(f"{dist.metadata['Name']}=={dist.version}" for dist in importlib.metadata.distributions())
+    return hashlib.sha256("\n".join(listing).encode()).hexdigest()[:12]
+
+
+def environments_sentence(records: list[dict[str, Any]]) -> str:
+    """
+    :return: how many Python environments (sets of installed distributions) the runs come from: two venvs
+        built from the project's files gave different returns for one run digest (benchmarks/README.md)
+    """
+    digests = {record["packages_digest"] for record in records if "packages_digest" in record}
+    unrecorded = sum("packages_digest" not in record for record in records)
+    parts = []
+    if digests:
+        names = ", ".join(f"`{digest}`" for digest in sorted(digests))
+        parts.append(f"installed packages: {len(digests)} environment(s) ({names}) over {len(records) - unrecorded} runs")
+    if unrecorded:
+        parts.append(f"not recorded for {unrecorded} runs (made before runs recorded them)")
+    return "Installed packages: " + "; ".join(parts).removeprefix("installed packages: ") + "."
 
 
 def machine() -> dict[str, Any]:

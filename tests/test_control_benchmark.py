@@ -73,6 +73,7 @@ def test_run_records_hold_returns_times_and_curves(quick_run: tuple[Path, dict])
         assert len(curve) == control.QUICK["curve_points"] + 1
         assert all(later["train_wall_s"] >= earlier["train_wall_s"] for earlier, later in itertools.pairwise(curve))
         assert run["family"] == ("peer" if run["algo"] == "ARS" else "sb3-dpg")
+        assert run["packages_digest"] == control.packages_digest()
 
 
 def test_rescaled_returns_are_in_base_units(quick_run: tuple[Path, dict]) -> None:
@@ -109,6 +110,15 @@ def test_report_has_a_table_per_task(quick_run: tuple[Path, dict]) -> None:
     assert "gain error" in text and "(exact)" in text and "(fitted)" in text
     assert "rl-zoo default (no entry for LQR1D-v0)" in text
     assert "figures/control-LQR1D-v0.png" in text
+    assert f"Installed packages: 1 environment(s) (`{control.packages_digest()}`) over 8 runs." in text
+
+
+def test_the_report_counts_the_environments_its_runs_come_from() -> None:
+    records = [{"packages_digest": "aaa"}, {"packages_digest": "bbb"}, {"packages_digest": "aaa"}, {}]
+    assert control.environments_sentence(records) == (
+        "Installed packages: 2 environment(s) (`aaa`, `bbb`) over 3 runs; not recorded for 1 runs (made before runs "
+        "recorded them)."
+    )
 
 
 def test_rerun_skips_finished_runs(quick_run: tuple[Path, dict]) -> None:
