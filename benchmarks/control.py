@@ -1052,10 +1052,15 @@ def welch_p_less(row: dict[str, Any], other: dict[str, Any], key: str, sign: flo
     return float(test.pvalue)
 
 
+def installed_packages() -> dict[str, str]:
+    """:return: every installed distribution's version, by name"""
+    return dict(sorted((dist.metadata["Name"], dist.version) for dist in importlib.metadata.distributions()))
+
+
 def packages_digest() -> str:
-    """:return: a digest of every installed distribution and its version, recorded with each run"""
-    listing = sorted(f"{dist.metadata['Name']}=={dist.version}" for dist in importlib.metadata.distributions())
-    return hashlib.sha256("\n".join(listing).encode()).hexdigest()[:12]
+    """:return: a digest of :func:`installed_packages`, recorded with each run"""
+    listing = "\n".join(f"{name}=={version}" for name, version in installed_packages().items())
+    return hashlib.sha256(listing.encode()).hexdigest()[:12]
 
 
 def environments_sentence(records: list[dict[str, Any]]) -> str:
@@ -1068,10 +1073,10 @@ def environments_sentence(records: list[dict[str, Any]]) -> str:
     parts = []
     if digests:
         names = ", ".join(f"`{digest}`" for digest in sorted(digests))
-        parts.append(f"installed packages: {len(digests)} environment(s) ({names}) over {len(records) - unrecorded} runs")
+        parts.append(f"{len(digests)} environment(s) ({names}) over {len(records) - unrecorded} runs")
     if unrecorded:
         parts.append(f"not recorded for {unrecorded} runs (made before runs recorded them)")
-    return "Installed packages: " + "; ".join(parts).removeprefix("installed packages: ") + "."
+    return "Installed packages: " + "; ".join(parts) + "."
 
 
 def machine() -> dict[str, Any]:
@@ -1096,7 +1101,7 @@ def machine() -> dict[str, Any]:
         "load_average_at_start": os.getloadavg(),
         # Every installed distribution: two venvs built from the project's files on one machine gave
         # different returns for the same run digest with the versions above equal (benchmarks/README.md).
-        "packages": dict(sorted((dist.metadata["Name"], dist.version) for dist in importlib.metadata.distributions())),
+        "packages": installed_packages(),
     }
 
 
