@@ -11,6 +11,7 @@ from stable_baselines3.common.logger import configure
 
 import sb3_dpg  # noqa: F401  (registers the MDPs)
 from sb3_dpg import ADPG, ANDPG, DPG, NDPG, SPG
+from sb3_dpg.common.buffers import TrialBuffer
 from sb3_dpg.common.exploration import (
     EXPLORATION_RULES,
     AnnealedExploration,
@@ -245,6 +246,55 @@ def test_reward_centring_leaves_the_compatible_weights_unchanged_without_a_ridge
     centred = LSTDQCritic(3, 3, gamma=0.9, ridge=0.0, reward_centering=True).fit(compatible, value, next_value, rewards)
     np.testing.assert_allclose(centred.compatible_weights, plain.compatible_weights, rtol=1e-8, atol=1e-10)
     assert abs(centred.value_weights[-1]) < abs(plain.value_weights[-1]) / 10  # the constant r̄/(1-γ) is gone
+
+
+def _terminating_system(seed: int) -> tuple[np.ndarray, ...]:
+    """A batch with a constant baseline feature whose every fifth transition ends in a terminal state."""
+    rng = np.random.default_rng(seed)
+    compatible, value = rng.standard_normal((60, 3)), np.concatenate([rng.random((60, 2)), np.ones((60, 1))], axis=1)
+    next_value, rewards = np.concatenate([rng.random((60, 2)), np.ones((60, 1))], axis=1), rng.standard_normal(60) + 50
+    terminal = np.arange(60) % 5 == 4
+    next_value[terminal] = 0.0
+    return compatible, value, next_value, rewards, terminal
+
+
+def test_reward_centring_with_terminal_states_only_shifts_the_values() -> None:
+    # A terminal state is absorbing at reward 0, worth -r̄/(1-γ) in centred units: the centred fit is the
+    # plain one shifted by that constant, so w is unchanged. Centring the rewards alone changes w.
+    compatible, value, next_value, rewards, terminal = _terminating_system(4)
+    plain = LSTDQCritic(3, 3, gamma=0.9, ridge=0.0).fit(compatible, value, next_value, rewards)
+    critic = LSTDQCritic(3, 3, gamma=0.9, ridge=0.0, reward_centering=True)
+    centred = critic.fit(compatible, value, next_value, rewards, terminal=terminal)
+    np.testing.assert_allclose(centred.compatible_weights, plain.compatible_weights, rtol=1e-8, atol=1e-10)
+    np.testing.assert_allclose(centred.value_weights[:2], plain.value_weights[:2], rtol=1e-8, atol=1e-10)
+    shift = critic.mean_reward / (1.0 - 0.9)
+    assert centred.value_weights[-1] == pytest.approx(plain.value_weights[-1] - shift, rel=1e-8)
+    rewards_only = LSTDQCritic(3, 3, gamma=0.9, ridge=0.0, reward_centering=True).fit(compatible, value, next_value, rewards)
+    assert np.max(np.abs(rewards_only.compatible_weights - plain.compatible_weights)) > 0.1
+
+
+def test_undiscounted_reward_centring_with_terminal_states_fits_the_raw_rewards() -> None:
+    compatible, value, next_value, rewards, terminal = _terminating_system(5)
+    plain = LSTDQCritic(3, 3, gamma=1.0, ridge=1e-3).fit(compatible, value, next_value, rewards)
+    critic = LSTDQCritic(3, 3, gamma=1.0, ridge=1e-3, reward_centering=True)
+    with pytest.warns(RuntimeWarning, match="gamma=1 and terminal states"):
+        centred = critic.fit(compatible, value, next_value, rewards, terminal=terminal)
+    np.testing.assert_allclose(centred.compatible_weights, plain.compatible_weights, rtol=1e-10)
+    np.testing.assert_allclose(centred.value_weights, plain.value_weights, rtol=1e-10)
+
+
+def test_the_trial_batch_marks_terminal_states_and_not_time_limit_cut_offs() -> None:
+    buffer = TrialBuffer(lambda observations: np.asarray(observations, dtype=np.float64))
+    buffer.reset(np.zeros((2, 1)), np.zeros((2, 1)))
+    zeros = np.zeros((2, 1))
+    for t in range(3):
+        buffer.add(np.full((2, 1), t + 1.0), np.full((2, 1), t + 1.0), zeros, zeros, zeros, np.zeros(2))
+        if t == 1:  # env 0 falls (a true terminal state), env 1 reaches its time limit
+            infos = [{}, {"TimeLimit.truncated": True, "terminal_observation": np.full(1, 9.0)}]
+            buffer.end_episodes(np.array([True, True]), infos)
+    batch = buffer.batch(lambda observations, phi: np.concatenate([phi, np.ones((len(phi), 1))], axis=1))
+    np.testing.assert_array_equal(batch.terminal, [False, False, True, False, False, False])
+    np.testing.assert_array_equal(batch.terminal, ~batch.next_psi.any(axis=1))
 
 
 def test_the_critic_window_refits_the_kept_trials_and_is_saved(tmp_path) -> None:

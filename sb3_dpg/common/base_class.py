@@ -204,8 +204,8 @@ class LinearPolicyGradient(BaseAlgorithm):
         behaviour policies evaluate the current target policy, as in LSPI; Lagoudakis & Parr 2003).
         1 (default) fits the trial's own batch, with ``critic_forgetting`` carrying the statistics of
         earlier trials as they were; a window > 1 needs ``critic_forgetting=0``
-    :param critic_reward_centering: fit the critic to rewards minus their running mean
-        (:class:`~sb3_dpg.common.lstd.LSTDQCritic`)
+    :param critic_reward_centering: fit the critic to rewards minus their running mean, a true
+        terminal state worth the centred ``-r̄/(1-γ)`` (:class:`~sb3_dpg.common.lstd.LSTDQCritic`)
     :param critic_gamma_start: the discount ``γ₀`` of the critic's first fit; its horizon ``1/(1 - γ_t)``
         then grows linearly to ``1/(1 - gamma)`` over the first ``critic_gamma_fraction`` of the trials
         ``learn()`` plans, and stays there. A short horizon is what a few trials of data can estimate:
@@ -721,6 +721,7 @@ class LinearPolicyGradient(BaseAlgorithm):
                 behaviour_std,
                 theta=theta,
                 instrument_mean=instrument_mean,
+                terminal=batch.terminal,
             )
             fits.append(fit)
             geometry = ActionGeometry(batch.phi, policy.mean_actions(batch.phi, theta))

@@ -19,6 +19,7 @@ class TrialBatch:
     :param phi: policy features ``φ(s_t)``, ``(T, n)``, as computed while acting
     :param psi: baseline features ``ψ(s_t)``, ``(T, n_ψ)``
     :param next_psi: ``ψ(s_{t+1})``, zero rows where ``s_{t+1}`` is a true terminal state
+    :param terminal: ``(T,)`` booleans: ``s_{t+1}`` is a true terminal state (not a time-limit cut-off)
     :param actions: behaviour actions before clipping, ``(T, m)``
     :param policy_mean: the policy's mean ``μ_θ(s_t)`` at collection time, with the θ that acted, ``(T, m)``
     :param behaviour_mean: the behaviour policy's mean at collection time: ``μ_θ(s_t)``, plus the
@@ -30,6 +31,7 @@ class TrialBatch:
     phi: np.ndarray
     psi: np.ndarray
     next_psi: np.ndarray
+    terminal: np.ndarray
     actions: np.ndarray
     policy_mean: np.ndarray
     behaviour_mean: np.ndarray
@@ -139,6 +141,8 @@ class TrialBuffer:
         all_phi = np.concatenate(phi)
         psi = value_features(all_observations, all_phi)
         next_psi = psi[n_envs : n_rows + n_envs]
+        terminal = np.zeros(n_rows, dtype=bool)
+        terminal[self.terminal_rows] = True
         if self.terminal_rows or self.cut_off_rows:
             next_psi = next_psi.copy()  # its rows at episode ends are also the next episodes' ψ(s_0)
             if self.terminal_rows:
@@ -150,6 +154,7 @@ class TrialBuffer:
             phi=all_phi[:n_rows],
             psi=psi[:n_rows],
             next_psi=next_psi,
+            terminal=terminal,
             actions=np.concatenate(actions),
             policy_mean=np.concatenate(policy_mean),
             behaviour_mean=np.concatenate(behaviour_mean),

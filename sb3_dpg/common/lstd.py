@@ -53,7 +53,12 @@ class LSTDQCritic:
         kept (weighted as they are). The centred values differ by the constant ``r̄/(1-γ)``, which the
         compatible weights do not see, but the ridge no longer has to hold a constant of that size:
         with γ near 1 its column of ``A`` is only ``T(1-γ)``, so shrinking it leaked into the other
-        baseline weights and biased ``w`` (Naik, Wan, Tomar & Sutton 2024, "Reward Centering")
+        baseline weights and biased ``w`` (Naik, Wan, Tomar & Sutton 2024, "Reward Centering").
+        A true terminal state is absorbing with reward 0, so in centred units it earns ``-r̄`` for
+        ever: its value is ``-r̄/(1-γ)``, not the ``0`` of its features, and a transition into it is
+        fitted to ``r - r̄/(1-γ)``. Only so are the centred values the shifted ones; centring the
+        reward alone would penalise every step survived by ``r̄``. With ``γ = 1`` a batch with terminal
+        states is fitted uncentred
     """
 
     def __init__(
@@ -92,10 +97,12 @@ class LSTDQCritic:
         self._ridge_matrix = ridge * np.eye(size)  # λI
         self.weights = np.zeros(size)
         self.reward_centering = reward_centering
-        # Σρf and [Σρ, Σρr] of the statistics kept: b - r̄ Σρf is b of the centred rewards.
+        # Σρc f and [Σρ, Σρr] of the statistics kept, c = 1 or 1/(1-γ) into a terminal state:
+        # b - r̄ Σρc f is b of the centred rewards.
         self.feature_sum = np.zeros(size if reward_centering else 0)
         self.reward_sums = np.zeros(2 if reward_centering else 0)
         self.n_fallbacks = 0
+        self._warned_undiscounted_ends = False
         self._carry: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         self._carry_sums: tuple[np.ndarray, np.ndarray] | None = None
 
@@ -175,6 +182,7 @@ class LSTDQCritic:
         rewards: np.ndarray,
         sample_weights: np.ndarray | None = None,
         instruments: np.ndarray | None = None,
+        terminal: np.ndarray | None = None,
     ) -> CriticFit:
         """
         Fit the critic on one batch of transitions.
@@ -191,6 +199,8 @@ class LSTDQCritic:
         :param sample_weights: importance weights ``ρ_t`` (``None`` for all ones)
         :param instruments: the instruments of the compatible block, ``(T, n_compatible)`` (``None``:
             the compatible features themselves)
+        :param terminal: ``(T,)`` booleans, the transitions into a true terminal state (where
+            ``next_value`` is zero), for the reward centring (``None``: there are none)
         :return: the fitted weights and the solve's diagnostics
         """
         features = np.concatenate([compatible, value], axis=1)
@@ -206,21 +216,38 @@ class LSTDQCritic:
             A += self._carry[0]
             b += self._carry[1]
         if self.reward_centering:
-            b = b - self._centre(weighted, sample_weights, rewards)
+            b = b - self._centre(weighted, sample_weights, rewards, terminal)
         if self.ridge:
             A = A + self._ridge_matrix
         solution, rcond, fallback = self._solve(A, b)
         return self._finish(solution, 1.0 / rcond if rcond > 0 else np.inf, fallback)
 
-    def _centre(self, weighted: np.ndarray, sample_weights: np.ndarray | None, rewards: np.ndarray) -> np.ndarray:
-        """Update the kept sums with the batch and return ``r̄ Σρf``, what centring takes off ``b``."""
+    def _centre(
+        self, weighted: np.ndarray, sample_weights: np.ndarray | None, rewards: np.ndarray, terminal: np.ndarray | None
+    ) -> np.ndarray:
+        """Update the kept sums with the batch and return ``r̄ Σρc f``, what centring takes off ``b``."""
         np.sum(weighted, axis=0, out=self.feature_sum)
+        ends = terminal is not None and bool(np.any(terminal))
+        if ends and self.gamma < 1.0:
+            # The absorbing state's -r̄/(1-γ): r̄ + γ r̄/(1-γ) = r̄/(1-γ) off the target of a transition into it.
+            self.feature_sum += self.gamma / (1.0 - self.gamma) * weighted[terminal].sum(axis=0)
         weight = float(len(rewards)) if sample_weights is None else float(np.sum(sample_weights))
         weighted_rewards = float(np.sum(rewards)) if sample_weights is None else float(sample_weights @ rewards)
         self.reward_sums[...] = (weight, weighted_rewards)
         if self._carry_sums is not None:
             self.feature_sum += self._carry_sums[0]
             self.reward_sums += self._carry_sums[1]
+        if ends and self.gamma >= 1.0:
+            # Undiscounted, the absorbing state's centred value is infinite: this batch is fitted uncentred.
+            if not self._warned_undiscounted_ends:
+                self._warned_undiscounted_ends = True
+                warnings.warn(
+                    "Reward centring with gamma=1 and terminal states has no finite centred value; those "
+                    "batches are fitted to the raw rewards. Pass critic_reward_centering=False to silence this.",
+                    RuntimeWarning,
+                    stacklevel=5,
+                )
+            return np.zeros_like(self.feature_sum)
         return self.mean_reward * self.feature_sum
 
     def _solve(self, A: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, float, bool]:

@@ -426,6 +426,7 @@ class LinearPolicy(BasePolicy):
         behaviour_mean: np.ndarray,
         behaviour_std: float,
         theta: np.ndarray | None = None,
+        terminal: np.ndarray | None = None,
     ) -> tuple[CriticFit, np.ndarray]:
         """
         Fit the LSTD-Q critic on a batch for the policy with parameters ``theta`` and return the
@@ -439,9 +440,12 @@ class LinearPolicy(BasePolicy):
         :param behaviour_mean: the behaviour policy's means at collection time
         :param behaviour_std: the behaviour policy's standard deviation
         :param theta: the parameters to evaluate (default: the current θ)
+        :param terminal: the rows whose next state is a true terminal state (``None``: none)
         :return: the critic fit and ``g``
         """
-        fit, gradient = self.fit_critic_deferred(phi, psi, next_psi, rewards, actions, behaviour_mean, behaviour_std, theta)
+        fit, gradient = self.fit_critic_deferred(
+            phi, psi, next_psi, rewards, actions, behaviour_mean, behaviour_std, theta, terminal=terminal
+        )
         return fit, gradient()
 
     def fit_critic_deferred(
@@ -455,6 +459,7 @@ class LinearPolicy(BasePolicy):
         behaviour_std: float,
         theta: np.ndarray | None = None,
         instrument_mean: np.ndarray | None = None,
+        terminal: np.ndarray | None = None,
     ) -> tuple[CriticFit, Callable[[], np.ndarray]]:
         """
         :meth:`fit_critic` with ``g`` left to a function: the natural direction is ``w`` itself, so
@@ -463,6 +468,8 @@ class LinearPolicy(BasePolicy):
         :param instrument_mean: if given, the critic's action block is instrumented by the same features
             of ``actions - instrument_mean`` instead of ``actions - μ_θ(s)`` (see
             :meth:`~sb3_dpg.common.lstd.LSTDQCritic.fit`'s ``instruments``)
+        :param terminal: the rows whose next state is a true terminal state (``None``: none; see
+            :meth:`~sb3_dpg.common.lstd.LSTDQCritic.fit`)
         :return: the critic fit and a function returning ``g``
         """
         mean = self.mean_actions(phi, theta)
@@ -470,7 +477,7 @@ class LinearPolicy(BasePolicy):
         rho = self.importance_weights(actions, mean, behaviour_mean, behaviour_std)
         instruments = None if instrument_mean is None else self.compatible_features(phi, actions, instrument_mean)
         if not self.critic_curvature:
-            fit = self.critic.fit(compatible, psi, next_psi, rewards, rho, instruments=instruments)
+            fit = self.critic.fit(compatible, psi, next_psi, rewards, rho, instruments=instruments, terminal=terminal)
             return fit, lambda: self.gradient(phi, compatible, fit.compatible_weights, rho)
         # ½(a - μ)ᵀH(a - μ) is zero under the target policy at s', like the compatible features: it joins their block.
         offset = actions - mean
@@ -489,6 +496,7 @@ class LinearPolicy(BasePolicy):
             rewards,
             rho,
             instruments=instruments,
+            terminal=terminal,
         )
         fit = dataclasses.replace(
             joint,
