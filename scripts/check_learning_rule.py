@@ -40,9 +40,15 @@ The evidence behind the pieces of the shared learning rule, printed as tables.
    (``value_features="policy"``), paired by seed: InvertedPendulum-v5 (20k steps, 10 seeds) and Swimmer-v5
    (50k steps, 10 seeds); and the gain error on ``LQR1D-v0`` and ``LQR2D-v0`` (15k steps, seeds 0-2) with
    linear features without bias and each baseline. ``benchmarks/held_out.py`` has six more MuJoCo tasks with both.
+9. **The critic's bias at the optimum**: on ``LQR4D-v0`` held at the Riccati gain ``K*`` (the critic's
+   discount fixed), 200 trials after the critic's window has filled, 4 seeds: the gain error of the mean of
+   the fits' maximisers (the target the averaging phase converges to), and how many standard errors the mean
+   compatible weights lie from their true value 0, for critic windows of 3, 10 (the default) and 40 trials
+   and without reward centring. A bias that falls as the window grows is LSTD's finite-sample bias.
 
-About 60 minutes on 2 cores (part 5 about 12, part 6 about 7, part 7 about 20, part 8 about 4); needs the ``bench`` extra, as
-``benchmarks/control.py`` does, whose task definitions (feature maps, the LQRs' γ) it reuses.
+About 62 minutes on 2 cores (part 5 about 12, part 6 about 7, part 7 about 20, part 8 about 4, part 9
+about 2); needs the ``bench`` extra, as ``benchmarks/control.py`` does, whose task definitions (feature maps,
+the LQRs' γ) it reuses.
 """
 
 from __future__ import annotations
@@ -160,16 +166,17 @@ def final_returns(env_id: str, budget: int, kwargs: dict[str, Any], seed: int, m
     return means
 
 
-def maximiser_error(sigma: float, critic_actions: str, seed: int) -> float:
+def held_at_the_optimum(seed: int, **kwargs: Any) -> Any:
     """
-    :return: ``‖K̂ - K*‖_F / ‖K*‖_F`` of the maximiser ``K̂`` of one critic fit on ``LQR4D-v0``: the fit of
-        the 10th trial (its window holds all 10), collected with θ held at ``K*`` and white noise of ``sigma``
-        half-widths
+    :return: NDPG on ``LQR4D-v0`` (the LQR features, γ of the benchmark, the critic's discount fixed)
+        whose θ stays at the Riccati gain ``K*``; after each trial it keeps ``maximisers`` (θ of the
+        maximiser of the trial's critic fit, ``None`` where the fit was not concave) and
+        ``compatible_weights`` (the fit's ``w``)
     """
     import gymnasium as gym
 
     from sb3_dpg import NDPG
-    from sb3_dpg_envs.lqr import gain_of, optimal_gain, relative_gain_error
+    from sb3_dpg_envs.lqr import optimal_gain
 
     class HeldAtItsStart(NDPG):
         """NDPG whose θ stays where it starts; each trial keeps the maximiser of its critic fit."""
@@ -177,27 +184,55 @@ def maximiser_error(sigma: float, critic_actions: str, seed: int) -> float:
         def train(self) -> None:
             held = self.policy.theta.copy()
             super().train()
-            newton_step = self.policy.newton_step(self._pending_diagnostics[1])
-            self.maximiser = None if newton_step is None else held + newton_step
+            fit = self._pending_diagnostics[1]
+            newton_step = self.policy.newton_step(fit)
+            self.maximisers.append(None if newton_step is None else held + newton_step)
+            self.compatible_weights.append(fit.compatible_weights[: self.policy.n_params].copy())
             self.policy.theta[:] = held
 
     env = gym.make("LQR4D-v0")
-    optimum = optimal_gain(env.unwrapped, control.LQR_GAMMA).gain
     model = HeldAtItsStart(
-        env,
-        seed=seed,
-        behaviour_std=sigma,
-        critic_gamma_start=None,
-        critic_actions=critic_actions,
-        gamma=control.LQR_GAMMA,
-        policy_kwargs=LQR_POLICY,
+        env, seed=seed, critic_gamma_start=None, gamma=control.LQR_GAMMA, policy_kwargs=LQR_POLICY, **kwargs
     )
+    model.maximisers, model.compatible_weights = [], []
+    optimum = optimal_gain(env.unwrapped, control.LQR_GAMMA).gain
     model.policy.theta[:] = (-optimum / model.policy.action_half_width[:, None]).ravel()  # gain_of's inverse
-    model.learn(10 * env.spec.max_episode_steps)
-    if model.maximiser is None:
+    model.optimum = optimum
+    return model
+
+
+def maximiser_error(sigma: float, critic_actions: str, seed: int) -> float:
+    """
+    :return: ``‖K̂ - K*‖_F / ‖K*‖_F`` of the maximiser ``K̂`` of one critic fit on ``LQR4D-v0``: the fit of
+        the 10th trial (its window holds all 10), collected with θ held at ``K*`` and white noise of ``sigma``
+        half-widths
+    """
+    from sb3_dpg_envs.lqr import gain_of, relative_gain_error
+
+    model = held_at_the_optimum(seed, behaviour_std=sigma, critic_actions=critic_actions)
+    model.learn(10 * model.env.envs[0].spec.max_episode_steps)
+    if model.maximisers[-1] is None:
         return float("inf")  # the fit was not concave: no maximiser
-    model.policy.theta[:] = model.maximiser
-    return relative_gain_error(gain_of(model), optimum)
+    model.policy.theta[:] = model.maximisers[-1]
+    return relative_gain_error(gain_of(model), model.optimum)
+
+
+def critic_bias_at_the_optimum(kwargs: dict[str, Any], seed: int, trials: int = 200) -> tuple[float, float]:
+    """
+    :return: on ``LQR4D-v0`` held at ``K*`` for ``trials`` trials (after the critic's window has filled):
+        the relative gain error of the mean of the fits' maximisers, and the largest ``|t|`` of the mean
+        compatible weights (whose true value at the optimum is 0), ``t`` = mean / standard error
+    """
+    from sb3_dpg_envs.lqr import gain_of, relative_gain_error
+
+    model = held_at_the_optimum(seed, **kwargs)
+    window = model.critic_window
+    model.learn((window + trials) * model.env.envs[0].spec.max_episode_steps)
+    maximisers = [theta for theta in model.maximisers[window:] if theta is not None]
+    weights = np.array(model.compatible_weights[window:])
+    t_values = weights.mean(axis=0) / (weights.std(axis=0, ddof=1) / np.sqrt(len(weights)))
+    model.policy.theta[:] = np.mean(maximisers, axis=0)
+    return relative_gain_error(gain_of(model), model.optimum), float(np.max(np.abs(t_values)))
 
 
 def _mean_and_ci(values: list[float]) -> str:
@@ -302,6 +337,21 @@ def print_baselines(pool: concurrent.futures.Executor) -> None:
     print_paired(pool, "value_features", ("quadratic", "policy"), tasks, of_the_policy=True)
 
 
+def print_critic_bias(pool: concurrent.futures.Executor) -> None:
+    print("9. The critic's bias at the optimum: LQR4D-v0 held at K*, 200 trials after the window filled, 4 seeds")
+    print("gain error of the mean maximiser (mean over seeds); largest |t| of the mean w (its true value is 0)")
+    for kwargs, label in (
+        ({"critic_window": 3}, "window 3"),
+        ({}, "window 10 (default)"),
+        ({"critic_window": 40}, "window 40"),
+        ({"critic_reward_centering": False}, "window 10, uncentred"),
+    ):
+        results = list(pool.map(critic_bias_at_the_optimum, [kwargs] * 4, range(4)))
+        errors, t_values = (np.array(column) for column in zip(*results, strict=True))
+        listed = " ".join(f"{100 * e:.2f}%" for e in errors)
+        print(f"{label:<22} {100 * errors.mean():5.2f}%  ({listed})  max |t| {' '.join(f'{t:.1f}' for t in t_values)}")
+
+
 def print_paired(
     pool: concurrent.futures.Executor,
     setting: str,
@@ -332,7 +382,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--seeds", type=int, default=6, help="seeds of parts 3 and 4 (part 1 runs 12, part 2 25)")
     parser.add_argument("--workers", type=int, default=2)
-    parser.add_argument("--parts", default="1,2,3,4,5,6,7,8", help="which tables to print, e.g. 1,3")
+    parser.add_argument("--parts", default="1,2,3,4,5,6,7,8,9", help="which tables to print, e.g. 1,3")
     args = parser.parse_args()
     parts = {int(part) for part in args.parts.split(",")}
     seeds = range(args.seeds)
@@ -346,6 +396,7 @@ def main() -> None:
             (6, lambda: print_critic_actions(pool)),
             (7, lambda: print_critic_instruments(pool)),
             (8, lambda: print_baselines(pool)),
+            (9, lambda: print_critic_bias(pool)),
         ):
             if part in parts:
                 table()
