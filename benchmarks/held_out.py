@@ -9,7 +9,10 @@ baseline of linear features (``LinearFeatures.default_baseline``) was chosen on 
 InvertedDoublePendulum, HalfCheetah and Hopper (this study's first four tasks, where NDPG with the linear
 baseline ended below its untrained policy on HalfCheetah and Hopper) and on Walker2d and Pusher, which
 it then added; so for the baseline these tasks are no longer held out, and the ``NDPG linear baseline``
-rows show what the choice changed. The feature map is the one the benchmark gives Swimmer: linear
+rows show what the choice changed. The critic's value of a terminal state under reward centring was a
+fix of a derivation, not a choice among settings, but it was measured on this study's three tasks that
+terminate (InvertedDoublePendulum, Hopper, Walker2d; with InvertedPendulum and MountainCar) before it was
+committed. The feature map is the one the benchmark gives Swimmer: linear
 features of the raw observation, with their default baseline.
 
 Each run is one of ``control.py``'s: the same evaluation (20 deterministic episodes on separately seeded
