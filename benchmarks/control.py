@@ -105,7 +105,7 @@ REPOSITORY = Path(__file__).resolve().parent.parent
 #: Linear features of the observation, with their default baseline (quadratic in the observation).
 LINEAR = dict(features="linear")
 #: Linear features with the linear baseline ``[s, 1]``. Chosen on InvertedPendulum-v5 itself, whose value
-#: comes from termination: NDPG reached 867 ± 181 with it and 287 ± 233 with the default quadratic
+#: comes from termination: NDPG reached 843 ± 184 with it and 90 ± 15 with the default quadratic
 #: baseline (20k steps, seeds 0-9, ``docs/site/features.md``).
 LINEAR_BASELINE = dict(features="linear", value_features="policy")
 LINEAR_NO_BIAS = dict(features="linear", features_kwargs=dict(bias=False))
@@ -155,8 +155,8 @@ TASKS: dict[str, Task] = {
         LINEAR_BASELINE,
         curve_episodes=5,
         features_chosen_here=(
-            "the linear baseline was chosen on InvertedPendulum-v5 itself: NDPG reached 287 ± 233 with the "
-            "default quadratic one, 10 seeds, `scripts/check_learning_rule.py --parts 8`"
+            "the linear baseline was chosen on InvertedPendulum-v5 itself: NDPG reached 90 ± 15 with the "
+            "default quadratic one and 843 ± 184 with it, 10 seeds, `scripts/check_learning_rule.py --parts 8`"
         ),
     ),
     "Swimmer-v5": Task("mujoco", 50_000, LINEAR, curve_episodes=5),

@@ -40,11 +40,11 @@ The evidence behind the pieces of the shared learning rule, printed as tables.
    (``value_features="policy"``), paired by seed: InvertedPendulum-v5 (20k steps, 10 seeds) and Swimmer-v5
    (50k steps, 10 seeds); and the gain error on ``LQR1D-v0`` and ``LQR2D-v0`` (15k steps, seeds 0-2) with
    linear features without bias and each baseline. ``benchmarks/held_out.py`` has six more MuJoCo tasks with both.
-9. **The critic's bias at the optimum**: on ``LQR4D-v0`` held at the Riccati gain ``K*`` (the critic's
+9. **The critic's error at the optimum**: on ``LQR4D-v0`` held at the Riccati gain ``K*`` (the critic's
    discount fixed), 200 trials after the critic's window has filled, 4 seeds: the gain error of the mean of
-   the fits' maximisers (the target the averaging phase converges to), and how many standard errors the mean
-   compatible weights lie from their true value 0, for critic windows of 3, 10 (the default) and 40 trials
-   and without reward centring. A bias that falls as the window grows is LSTD's finite-sample bias.
+   the fits' maximisers (what the averaging phase averages), and how many standard errors (over the fits on
+   disjoint windows) the mean compatible weights lie from their true value 0, for critic windows of 3, 10
+   (the default) and 40 trials, without reward centring, and on the LQR without its process noise.
 
 About 62 minutes on 2 cores (part 5 about 12, part 6 about 7, part 7 about 20, part 8 about 4, part 9
 about 2); needs the ``bench`` extra, as ``benchmarks/control.py`` does, whose task definitions (feature maps,
@@ -166,8 +166,9 @@ def final_returns(env_id: str, budget: int, kwargs: dict[str, Any], seed: int, m
     return means
 
 
-def held_at_the_optimum(seed: int, **kwargs: Any) -> Any:
+def held_at_the_optimum(seed: int, env_kwargs: dict[str, Any] | None = None, **kwargs: Any) -> Any:
     """
+    :param env_kwargs: keyword arguments of the env (``noise_std=0.0`` for deterministic dynamics)
     :return: NDPG on ``LQR4D-v0`` (the LQR features, γ of the benchmark, the critic's discount fixed)
         whose θ stays at the Riccati gain ``K*``; after each trial it keeps ``maximisers`` (θ of the
         maximiser of the trial's critic fit, ``None`` where the fit was not concave) and
@@ -190,7 +191,7 @@ def held_at_the_optimum(seed: int, **kwargs: Any) -> Any:
             self.compatible_weights.append(fit.compatible_weights[: self.policy.n_params].copy())
             self.policy.theta[:] = held
 
-    env = gym.make("LQR4D-v0")
+    env = gym.make("LQR4D-v0", **(env_kwargs or {}))
     model = HeldAtItsStart(
         env, seed=seed, critic_gamma_start=None, gamma=control.LQR_GAMMA, policy_kwargs=LQR_POLICY, **kwargs
     )
@@ -217,11 +218,13 @@ def maximiser_error(sigma: float, critic_actions: str, seed: int) -> float:
     return relative_gain_error(gain_of(model), model.optimum)
 
 
-def critic_bias_at_the_optimum(kwargs: dict[str, Any], seed: int, trials: int = 200) -> tuple[float, float]:
+def critic_error_at_the_optimum(kwargs: dict[str, Any], seed: int, trials: int = 200) -> tuple[float, float]:
     """
+    :param kwargs: NDPG's keyword arguments, and ``env_kwargs`` for the env's
     :return: on ``LQR4D-v0`` held at ``K*`` for ``trials`` trials (after the critic's window has filled):
         the relative gain error of the mean of the fits' maximisers, and the largest ``|t|`` of the mean
-        compatible weights (whose true value at the optimum is 0), ``t`` = mean / standard error
+        compatible weights (whose true value at the optimum is 0) over the fits on disjoint windows,
+        ``t`` = mean / standard error (the fits of overlapping windows are not independent)
     """
     from sb3_dpg_envs.lqr import gain_of, relative_gain_error
 
@@ -229,7 +232,7 @@ def critic_bias_at_the_optimum(kwargs: dict[str, Any], seed: int, trials: int = 
     window = model.critic_window
     model.learn((window + trials) * model.env.envs[0].spec.max_episode_steps)
     maximisers = [theta for theta in model.maximisers[window:] if theta is not None]
-    weights = np.array(model.compatible_weights[window:])
+    weights = np.array(model.compatible_weights[window::window])
     t_values = weights.mean(axis=0) / (weights.std(axis=0, ddof=1) / np.sqrt(len(weights)))
     model.policy.theta[:] = np.mean(maximisers, axis=0)
     return relative_gain_error(gain_of(model), model.optimum), float(np.max(np.abs(t_values)))
@@ -337,19 +340,20 @@ def print_baselines(pool: concurrent.futures.Executor) -> None:
     print_paired(pool, "value_features", ("quadratic", "policy"), tasks, of_the_policy=True)
 
 
-def print_critic_bias(pool: concurrent.futures.Executor) -> None:
-    print("9. The critic's bias at the optimum: LQR4D-v0 held at K*, 200 trials after the window filled, 4 seeds")
-    print("gain error of the mean maximiser (mean over seeds); largest |t| of the mean w (its true value is 0)")
+def print_critic_error(pool: concurrent.futures.Executor) -> None:
+    print("9. The critic's error at the optimum: LQR4D-v0 held at K*, 200 trials after the window filled, 4 seeds")
+    print("gain error of the mean maximiser (mean over seeds); largest |t| of the mean w over disjoint windows (true w = 0)")
     for kwargs, label in (
         ({"critic_window": 3}, "window 3"),
         ({}, "window 10 (default)"),
         ({"critic_window": 40}, "window 40"),
         ({"critic_reward_centering": False}, "window 10, uncentred"),
+        ({"env_kwargs": {"noise_std": 0.0}}, "window 10, no process noise"),
     ):
-        results = list(pool.map(critic_bias_at_the_optimum, [kwargs] * 4, range(4)))
+        results = list(pool.map(critic_error_at_the_optimum, [kwargs] * 4, range(4)))
         errors, t_values = (np.array(column) for column in zip(*results, strict=True))
         listed = " ".join(f"{100 * e:.2f}%" for e in errors)
-        print(f"{label:<22} {100 * errors.mean():5.2f}%  ({listed})  max |t| {' '.join(f'{t:.1f}' for t in t_values)}")
+        print(f"{label:<28} {100 * errors.mean():5.2f}%  ({listed})  max |t| {' '.join(f'{t:.1f}' for t in t_values)}")
 
 
 def print_paired(
@@ -396,7 +400,7 @@ def main() -> None:
             (6, lambda: print_critic_actions(pool)),
             (7, lambda: print_critic_instruments(pool)),
             (8, lambda: print_baselines(pool)),
-            (9, lambda: print_critic_bias(pool)),
+            (9, lambda: print_critic_error(pool)),
         ):
             if part in parts:
                 table()

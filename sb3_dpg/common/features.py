@@ -638,8 +638,8 @@ class LinearFeatures(FeatureMap):
         direction with no maximum. On HalfCheetah-v5 NDPG so learned large actions that hold a posture and
         earn only the control cost (-156.1 after 50k steps, 5 seeds, against -0.1 untrained); with the
         quadratic baseline, 226.7, the lowest seed -6.9 (``benchmarks/held_out.py``). On InvertedPendulum-v5,
-        whose value comes from termination, and on Walker2d-v5 the linear baseline did better; pass
-        ``value_features="policy"`` for it (``docs/site/features.md`` has the measurements).
+        whose value comes from termination, the linear baseline did better; pass ``value_features="policy"``
+        for it (``docs/site/features.md`` has the measurements).
         """
         if self.obs_dim > QUADRATIC_BASELINE_DIMS:
             return super().default_baseline()
