@@ -351,9 +351,9 @@ def test_without_a_start_the_critic_discounts_with_gamma() -> None:
     model = NDPG("ToyMDP-v0", seed=0, critic_gamma_start=None).learn(100)
     assert model.critic_gamma == model.policy.critic.gamma == model.gamma
     # A start at or above gamma has nothing to anneal.
-    assert NDPG("ToyMDP-v0", gamma=0.9, critic_gamma_start=0.95).learn(40).policy.critic.gamma == 0.9
+    assert NDPG("ToyMDP-v0", seed=0, gamma=0.9, critic_gamma_start=0.95).learn(40).policy.critic.gamma == 0.9
     # Undiscounted: γ₀ for the first fit, then the infinite horizon.
-    undiscounted = NDPG("ToyMDP-v0", gamma=1.0, critic_gamma_start=0.95)
+    undiscounted = NDPG("ToyMDP-v0", seed=0, gamma=1.0, critic_gamma_start=0.95)
     discounts = _read_before_each_train(undiscounted, lambda: undiscounted.critic_gamma)
     undiscounted.learn(200)
     assert discounts == [0.95] + [1.0] * 9
