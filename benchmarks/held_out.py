@@ -12,8 +12,8 @@ it then added; so for the baseline these tasks are no longer held out, and the `
 rows show what the choice changed. The critic's value of a terminal state under reward centring was a
 fix of a derivation, not a choice among settings, but it was measured on this study's three tasks that
 terminate (InvertedDoublePendulum, Hopper, Walker2d; with InvertedPendulum and MountainCar) before it was
-committed. The feature map is the one the benchmark gives Swimmer: linear
-features of the raw observation, with their default baseline.
+committed. The feature map is the one the benchmark gives Swimmer: linear features of the raw
+observation, with their default baseline.
 
 Each run is one of ``control.py``'s: the same evaluation (20 deterministic episodes on separately seeded
 envs at the end, the untrained policy and the half-way one on 5 episodes), the same timing and the
