@@ -44,10 +44,12 @@ The evidence behind the pieces of the shared learning rule, printed as tables.
    discount fixed), 200 trials after the critic's window has filled, 4 seeds: the gain error of the mean of
    the fits' maximisers (what the averaging phase averages), and how many standard errors (over the fits on
    disjoint windows) the mean compatible weights lie from their true value 0, for critic windows of 3, 10
-   (the default) and 40 trials, without reward centring, and on the LQR without its process noise.
+   (the default) and 40 trials, without reward centring, on the LQR without its process noise, with white
+   noise of a fixed σ = 0.1, 0.2 and 0.4 instead of the default exploration, and with the data collected at
+   the gain 1.3 K* (the critic still evaluating K*, as a window of a learning run holds older θ's data).
 
 About 62 minutes on 2 cores (part 5 about 12, part 6 about 7, part 7 about 20, part 8 about 4, part 9
-about 2); needs the ``bench`` extra, as ``benchmarks/control.py`` does, whose task definitions (feature maps,
+about 1); needs the ``bench`` extra, as ``benchmarks/control.py`` does, whose task definitions (feature maps,
 the LQRs' γ) it reuses.
 """
 
@@ -166,13 +168,17 @@ def final_returns(env_id: str, budget: int, kwargs: dict[str, Any], seed: int, m
     return means
 
 
-def held_at_the_optimum(seed: int, env_kwargs: dict[str, Any] | None = None, **kwargs: Any) -> Any:
+def held_at_the_optimum(
+    seed: int, env_kwargs: dict[str, Any] | None = None, behaviour_gain: float = 1.0, **kwargs: Any
+) -> Any:
     """
     :param env_kwargs: keyword arguments of the env (``noise_std=0.0`` for deterministic dynamics)
+    :param behaviour_gain: the data are collected with the gain ``behaviour_gain · K*`` (the critic still
+        evaluates ``K*``): data of an older θ, as a critic window holds in a learning run
     :return: NDPG on ``LQR4D-v0`` (the LQR features, γ of the benchmark, the critic's discount fixed)
-        whose θ stays at the Riccati gain ``K*``; after each trial it keeps ``maximisers`` (θ of the
-        maximiser of the trial's critic fit, ``None`` where the fit was not concave) and
-        ``compatible_weights`` (the fit's ``w``)
+        whose critic evaluates the Riccati gain ``K*`` after each trial, and whose θ stays where it
+        collects; it keeps ``maximisers`` (θ of the maximiser of the trial's critic fit, ``None`` where
+        the fit was not concave) and ``compatible_weights`` (the fit's ``w``)
     """
     import gymnasium as gym
 
@@ -180,16 +186,16 @@ def held_at_the_optimum(seed: int, env_kwargs: dict[str, Any] | None = None, **k
     from sb3_dpg_envs.lqr import optimal_gain
 
     class HeldAtItsStart(NDPG):
-        """NDPG whose θ stays where it starts; each trial keeps the maximiser of its critic fit."""
+        """NDPG whose θ stays where it collects; each trial's critic evaluates ``target`` and keeps its maximiser."""
 
         def train(self) -> None:
-            held = self.policy.theta.copy()
+            self.policy.theta[:] = self.target
             super().train()
             fit = self._pending_diagnostics[1]
             newton_step = self.policy.newton_step(fit)
-            self.maximisers.append(None if newton_step is None else held + newton_step)
+            self.maximisers.append(None if newton_step is None else self.target + newton_step)
             self.compatible_weights.append(fit.compatible_weights[: self.policy.n_params].copy())
-            self.policy.theta[:] = held
+            self.policy.theta[:] = behaviour_gain * self.target
 
     env = gym.make("LQR4D-v0", **(env_kwargs or {}))
     model = HeldAtItsStart(
@@ -197,7 +203,8 @@ def held_at_the_optimum(seed: int, env_kwargs: dict[str, Any] | None = None, **k
     )
     model.maximisers, model.compatible_weights = [], []
     optimum = optimal_gain(env.unwrapped, control.LQR_GAMMA).gain
-    model.policy.theta[:] = (-optimum / model.policy.action_half_width[:, None]).ravel()  # gain_of's inverse
+    model.target = (-optimum / model.policy.action_half_width[:, None]).ravel()  # gain_of's inverse
+    model.policy.theta[:] = behaviour_gain * model.target
     model.optimum = optimum
     return model
 
@@ -349,6 +356,10 @@ def print_critic_error(pool: concurrent.futures.Executor) -> None:
         ({"critic_window": 40}, "window 40"),
         ({"critic_reward_centering": False}, "window 10, uncentred"),
         ({"env_kwargs": {"noise_std": 0.0}}, "window 10, no process noise"),
+        ({"behaviour_std": 0.1}, "window 10, white σ = 0.1"),
+        ({"behaviour_std": 0.2}, "window 10, white σ = 0.2"),
+        ({"behaviour_std": 0.4}, "window 10, white σ = 0.4"),
+        ({"behaviour_gain": 1.3}, "window 10, data at 1.3 K*"),
     ):
         results = list(pool.map(critic_error_at_the_optimum, [kwargs] * 4, range(4)))
         errors, t_values = (np.array(column) for column in zip(*results, strict=True))
