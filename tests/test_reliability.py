@@ -163,7 +163,11 @@ def assert_same_state(left: Any, right: Any, where: str = "") -> None:
 UNSUPPORTED_SPACES = {
     "discrete action": (BOX, spaces.Discrete(3), ["Discrete(3)", "continuous Box action", "PPO or DQN", "wrap the env"]),
     "multi-discrete action": (BOX, spaces.MultiDiscrete([2, 3]), ["MultiDiscrete([2 3])", "continuous Box action"]),
-    "unbounded action": (BOX, spaces.Box(-np.inf, np.inf, (1,)), ["Box(-inf, inf, (1,)", "finite bounds"]),
+    "unbounded action": (
+        BOX,
+        spaces.Box(-np.inf, np.inf, (1,)),
+        ["Box(-inf, inf, (1,)", "finite bounds", "gymnasium.ActionWrapper"],
+    ),
     "dict observation": (spaces.Dict({"x": BOX}), BOX, ["Dict('x'", "FlattenObservation"]),
     "image observation": (spaces.Box(0, 255, (8, 8, 3), np.uint8), BOX, ["Box(0, 255, (8, 8, 3), uint8)", "flatten"]),
     "unbounded observation with RBF": (
@@ -289,11 +293,12 @@ def test_non_finite_data_with_skip_drops_the_trial_and_carries_on(field: str) ->
     after = critic_state(model)
     for name in before:
         np.testing.assert_array_equal(after[name], before[name], err_msg=name)
-    assert model.n_trials == 2
-    assert recorder.dumps[-1]["train/skipped_trials"] == 1.0
+    assert (model.n_trials, model.skipped_trials) == (2, 1)
+    assert recorder.dumps == []  # the skipped trial made no update, so no logger row
     # The next trial is clean again: learning resumes, and nothing non-finite got in.
     model.learn(STEPS_PER_TRIAL, reset_num_timesteps=False)
     assert model.n_trials == 3
+    assert len(recorder.dumps) == 1 and recorder.dumps[-1]["train/skipped_trials"] == 1
     assert not np.array_equal(model.policy.theta, before["theta"])
     assert all(np.all(np.isfinite(array)) for array in critic_state(model).values())
 

@@ -348,3 +348,29 @@ def test_sb3_evaluate_policy_agrees_with_greedy_evaluation() -> None:
     assert np.mean(rewards) == pytest.approx(greedy["mean_reward"], abs=4 * standard_error + 1e-9)
     mean_reward, std_reward = evaluate_policy(model, Monitor(gym.make(TOY)), n_eval_episodes=3)
     assert math.isfinite(mean_reward) and std_reward >= 0.0
+
+
+def test_models_built_from_one_exploration_or_feature_map_do_not_share_state() -> None:
+    from sb3_dpg.common.exploration import AnnealedExploration
+    from sb3_dpg.common.features import RBFFeatures
+
+    exploration, features = AnnealedExploration(), RBFFeatures(np.array([-4.0]), np.array([4.0]), n_centres=10)
+    first, second = (NDPG(TOY, seed=0, behaviour_std=exploration, policy_kwargs={"features": features}) for _ in range(2))
+    first.learn(5 * HORIZON)
+    assert first.exploration.t == 5 and second.exploration.t == 0 and exploration.t == 0
+    first.policy.feature_map.scaled_centres[:] += 1.0  # what loading a file into the first policy would do
+    np.testing.assert_array_equal(second.policy.feature_map.scaled_centres, features.scaled_centres)
+    # A map given as both the policy's and the baseline's features stays one map, copied once.
+    shared = NDPG(TOY, seed=0, policy_kwargs={"features": features, "value_features": features})
+    assert shared.policy.value_map is shared.policy.feature_map is not features
+
+
+def test_load_state_dict_with_assign_is_refused_rather_than_leaving_theta_behind() -> None:
+    model = NDPG(TOY, seed=0).learn(2 * HORIZON)
+    state = {name: tensor + 1.0 for name, tensor in model.policy.state_dict().items()}
+    theta = model.policy.theta.copy()
+    with pytest.raises(ValueError, match=r"assign=True.*assign=False"):
+        model.policy.load_state_dict(state, assign=True)
+    np.testing.assert_array_equal(model.policy.theta, theta)
+    model.policy.load_state_dict(state)
+    np.testing.assert_array_equal(model.policy.theta, theta + 1.0)

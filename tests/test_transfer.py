@@ -421,6 +421,11 @@ def test_without_the_horizon_schedule_there_is_no_guard() -> None:
     assert set(scales) == {1.0} and set(discounts) == {0.99}
 
 
+def test_a_first_discount_at_or_above_gamma_has_no_effect_and_no_guard() -> None:
+    _, discounts, scales = _horizon_trace(critic_gamma_start=0.995)
+    assert set(scales) == {1.0} and set(discounts) == {0.99}
+
+
 def test_the_horizon_factor_is_saved_with_the_model(tmp_path) -> None:
     model = NDPG("ToyMDP-v0", seed=0).learn(100)
     model.critic_horizon_scale = 0.25

@@ -29,7 +29,7 @@ from sb3_dpg.common.exploration import Exploration, make_exploration
 from sb3_dpg.common.features import check_observation_space
 from sb3_dpg.common.lstd import CriticFit
 from sb3_dpg.common.noise import BlockNormalNoise
-from sb3_dpg.common.planning import plan_trials
+from sb3_dpg.common.planning import check_trial_length, plan_trials
 from sb3_dpg.common.policies import LinearPolicy, check_action_space
 from sb3_dpg.common.step_rules import (
     ActionGeometry,
@@ -196,6 +196,8 @@ class LinearPolicyGradient(BaseAlgorithm):
         the standard deviation of white Gaussian noise, or the name of an exploration rule
         (``"constant"``, ``"anneal"``, ``"adaptive"``, ...) or an :class:`~sb3_dpg.common.exploration.Exploration`; in the
         policy's normalised action units (half-widths of the action box)
+    :param behaviour_std_kwargs: keyword arguments of the exploration rule named by ``behaviour_std``
+        (``initial``, ``final``, ``fraction``, ...; not with a float or an instance)
     :param critic_ridge: ridge term ``λ`` of LSTD-Q
     :param critic_forgetting: forgetting factor ``κ`` for critic statistics kept across trials
     :param critic_recursive: Sherman-Morrison critic updates instead of one solve per trial
@@ -219,7 +221,8 @@ class LinearPolicyGradient(BaseAlgorithm):
         the horizon is halved for the next fit. After a fit without one, it doubles back, up to the
         schedule's horizon. The factor is saved with the model and logged as
         ``train/critic_horizon_scale``.
-        ``None`` (default) fits with ``gamma`` throughout, without the guard; a ``γ₀ >= gamma`` has no effect
+        ``None`` (default) fits with ``gamma`` throughout, without the guard; a ``γ₀ >= gamma`` has no effect,
+        and with ``gamma = 1`` the guard is off (a scale cannot shorten an infinite horizon)
     :param critic_gamma_fraction: the share of the planned trials, in (0, 1], over which the critic's
         horizon grows
     :param critic_actions: the actions the critic's action features are built from: ``"behaviour"``
@@ -387,6 +390,8 @@ class LinearPolicyGradient(BaseAlgorithm):
         self.on_nonfinite = on_nonfinite
         self.log_interval = log_interval
         self.n_trials = 0
+        #: Trials dropped for non-finite data (``on_nonfinite="skip"``).
+        self.skipped_trials = 0
         self._behaviour_noise: BlockNormalNoise | None = None
         if _init_setup_model:
             self._setup_model()
@@ -413,12 +418,7 @@ class LinearPolicyGradient(BaseAlgorithm):
     ) -> None:
         if direction not in DIRECTIONS:
             raise ValueError(f"direction must be one of {DIRECTIONS}, got {direction!r}")
-        if n_episodes is not None and n_steps is not None:
-            raise ValueError("Pass either n_episodes or n_steps (the trial length), not both")
-        if n_episodes is not None and not (isinstance(n_episodes, (int, np.integer)) and n_episodes >= 1):
-            raise ValueError(f"n_episodes must be an integer >= 1, got {n_episodes!r}")
-        if n_steps is not None and not (isinstance(n_steps, (int, np.integer)) and n_steps >= 1):
-            raise ValueError(f"n_steps must be an integer >= 1, got {n_steps!r}")
+        check_trial_length(1, n_episodes, n_steps)  # the env, and so n_envs, may come later
         if not (isinstance(gamma, (int, float, np.floating)) and 0.0 <= gamma <= 1.0):
             raise ValueError(f"gamma must be in [0, 1], got {gamma!r}")
         numeric = isinstance(behaviour_std, (int, float, np.floating, np.integer)) and not isinstance(behaviour_std, bool)
@@ -538,7 +538,9 @@ class LinearPolicyGradient(BaseAlgorithm):
             learning curve; ``on_step() -> False`` stops training
         :param log_interval: trials between logger dumps (default: the constructor's)
         :param tb_log_name: TensorBoard run name
-        :param reset_num_timesteps: start the step counter (and the step rule's plan) afresh
+        :param reset_num_timesteps: start the step counter afresh (SB3's meaning). The trial counter, the step
+            rule's ``t`` and the exploration's schedule carry on either way: a second ``learn`` continues the
+            run, and plans its trials on top of those done
         :param progress_bar: show a tqdm/rich progress bar
         :return: the trained model
         """
@@ -560,9 +562,12 @@ class LinearPolicyGradient(BaseAlgorithm):
                 if not self.collect_trial(callback):
                     break
                 self._update_current_progress_remaining(self.num_timesteps, total_timesteps)
+                trials_before = self.n_trials
                 self.train()
                 self._replan_trials(total_timesteps, trials_at_start, timesteps_at_start)
-                self._dump_due = (self.n_trials - trials_at_start) % log_interval == 0
+                # A skipped trial (on_nonfinite="skip") adds no update, and so no logger row.
+                updated = self.n_trials > trials_before
+                self._dump_due = updated and (self.n_trials - trials_at_start) % log_interval == 0
         callback.on_training_end()  # a GreedyEvalCallback evaluates the final θ here
         if self._dump_due:
             self.dump_logs()
@@ -686,7 +691,8 @@ class LinearPolicyGradient(BaseAlgorithm):
         if self.on_nonfinite == "raise":
             raise NonFiniteDataError(message)
         warnings.warn(message, RuntimeWarning, stacklevel=3)
-        self.logger.record_mean("train/skipped_trials", 1.0)
+        self.skipped_trials += 1
+        self.logger.record("train/skipped_trials", self.skipped_trials)
         return False
 
     def train(self) -> None:
@@ -737,7 +743,7 @@ class LinearPolicyGradient(BaseAlgorithm):
         if self.exploration is not None:
             self.exploration.observe(update.estimate)
             self.exploration.end_trial()
-        if self.critic_gamma_start is not None:
+        if self.critic_gamma_start is not None and self.critic_gamma_start < self.gamma < 1.0:
             self._guard_critic_horizon()
         self.n_trials += 1
         self._n_updates += 1

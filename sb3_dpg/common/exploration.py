@@ -25,7 +25,8 @@ gives ``ρ ≈ 0.37`` on a 20-step episode and ``ρ ≈ 0.98`` on a 1,000-step o
 
 Correlation has a price: the gradient's estimate from a trial of ``T`` steps of noise with correlation
 ``ρ`` has about ``T (1 - ρ) / (1 + ρ)`` independent samples, a hundredth of ``T`` at ``ρ = 0.98``. So the
-default rule, :class:`AnnealedExploration`, anneals the correlation time with ``σ``: correlated noise
+anneal, :class:`AnnealedExploration` (and :class:`AdaptiveExploration`, the default, which keeps its
+schedule), anneals the correlation time with ``σ``: correlated noise
 to find a distant reward early, white noise, with the most information per step, as the policy settles.
 
 Rules are registered by name in :data:`EXPLORATION_RULES` (``behaviour_std="anneal"``); a float is
@@ -34,6 +35,7 @@ Rules are registered by name in :data:`EXPLORATION_RULES` (``behaviour_std="anne
 
 from __future__ import annotations
 
+import copy
 import math
 from abc import ABC, abstractmethod
 from collections.abc import Callable
@@ -173,7 +175,7 @@ class NoiseStream:
     def __init__(self, rule: Exploration, source: BlockNormalNoise, shape: tuple[int, int]) -> None:
         self.rule = rule
         self.correlation = rule.correlation
-        self._innovations = source.rows(shape, rule.conditional_std if self.correlation else rule.std)
+        self._innovations = source.rows(shape, rule.conditional_std)
         if self.correlation and (rule.state is None or rule.state.shape != shape):
             rule.state = np.zeros(shape)
 
@@ -405,14 +407,15 @@ def make_exploration(behaviour_std: float | str | Exploration, **kwargs: Any) ->
     Build an exploration rule from what a user or an rl-zoo file passes as ``behaviour_std``.
 
     :param behaviour_std: a float (``ConstantExploration(std=...)``), a name of :data:`EXPLORATION_RULES`,
-        or an :class:`Exploration` (used as given)
+        or an :class:`Exploration` (deep-copied: a rule keeps its trial counter and its noise's state,
+        which two models must not share)
     :param kwargs: the rule's keyword arguments (``behaviour_std_kwargs``)
     :return: the rule
     """
     if isinstance(behaviour_std, Exploration):
         if kwargs:
             raise ValueError("behaviour_std_kwargs cannot be combined with an Exploration instance")
-        return behaviour_std
+        return copy.deepcopy(behaviour_std)
     if isinstance(behaviour_std, (int, float, np.floating, np.integer)) and not isinstance(behaviour_std, bool):
         return ConstantExploration(float(behaviour_std), **kwargs)
     if isinstance(behaviour_std, str) and behaviour_std in EXPLORATION_RULES:

@@ -171,15 +171,10 @@ class RBFFeatures(FeatureMap):
             _check_count(
                 math.prod(int(k) for k in counts), f"An RBF grid of {tuple(int(k) for k in counts)} centres", _LINEAR_SIZE_MAPS
             )
-            axes = [
-                np.linspace(lo, hi, k) if k > 1 else np.array([(lo + hi) / 2])
-                for lo, hi, k in zip(low, high, counts, strict=True)
-            ]
-            spacing = (high - low) / np.maximum(counts - 1, 1)
-            if periods is not None:
-                for d in np.flatnonzero(periods):
-                    axes[d] = low[d] + periods[d] * np.arange(counts[d]) / counts[d]
-                    spacing[d] = periods[d] / counts[d]
+            axis_periods = np.zeros(dim) if periods is None else periods
+            grid = [_grid_axis(*axis) for axis in zip(low, high, counts.tolist(), axis_periods, strict=True)]
+            axes = [centres_on_axis for centres_on_axis, _ in grid]
+            spacing = np.array([axis_spacing for _, axis_spacing in grid])
             centres = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, dim)
         elif placement == "random":
             total = int(np.prod(n_centres))
@@ -227,11 +222,8 @@ class RBFFeatures(FeatureMap):
             return self._product_of_axis_kernels(observations)
         if self._one_dimensional:
             # One dimension: the sum of squares has a single term, so squaring the (N, n) differences
-            # is bitwise the einsum below, at a fraction of its per-call cost (this runs every env step).
-            # One observation is divided as a Python float: the same IEEE division, without an array call.
-            scaled = observations.item() / self.widths.item() if observations.size == 1 else observations / self.widths
-            squares = scaled - self.scaled_centres.T
-            np.square(squares, squares)  # in place; a positional out skips the keyword parsing (every env step)
+            # is bitwise the einsum below, which costs several times as much for one observation.
+            squares = np.square(observations / self.widths - self.scaled_centres.T)
         else:
             # The division promotes float32 observations to float64 (the widths' dtype): no separate cast.
             scaled = observations / self.widths
@@ -239,7 +231,7 @@ class RBFFeatures(FeatureMap):
             if self._periods is not None:
                 _wrap(diff, self._periods, self._inverse_periods)
             squares = np.einsum("ijk,ijk->ij", diff, diff)
-        features = np.exp(np.multiply(squares, -0.5, squares), squares)
+        features = np.exp(np.multiply(squares, -0.5, out=squares), out=squares)
         if self._truncates:
             features[features < self.cutoff] = 0.0
         return features
@@ -347,7 +339,7 @@ class AdditiveRBFFeatures(FeatureMap):
         if self._periodic:
             _wrap(diff, self._periods, self._inverse_periods)
         np.square(diff, diff)
-        features = np.exp(np.multiply(diff, -0.5, diff), diff)
+        features = np.exp(np.multiply(diff, -0.5, out=diff), out=diff)
         if self._truncates:
             features[features < self.cutoff] = 0.0
         return features
@@ -1036,10 +1028,6 @@ def rbf_features(
         angle ``θ = atan2(sin, cos)`` with wrapped distance (:class:`AnglePairs`)
     """
     if not (periodic or angles or angle_pairs):
-        if low is None:
-            low = observation_space.low
-        if high is None:
-            high = observation_space.high
         low, high = _bounds(observation_space, low, high)
         if not (np.all(np.isfinite(low)) and np.all(np.isfinite(high))):
             raise _unbounded_error("rbf", observation_space, np.flatnonzero(~(np.isfinite(low) & np.isfinite(high))).tolist())

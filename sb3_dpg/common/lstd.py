@@ -43,7 +43,7 @@ class LSTDQCritic:
     :param n_compatible: number of compatible features (policy parameters)
     :param n_value: number of baseline features
     :param gamma: discount factor
-    :param ridge: ``λ > 0``, the ridge term that keeps the system invertible
+    :param ridge: ``λ >= 0``, the ridge term that keeps the system invertible (0: none)
     :param forgetting: ``κ ∈ [0, 1]``, weight of the previous trials' statistics
     :param recursive: update the inverse sample by sample (Sherman-Morrison) instead of one solve;
         then ``λ`` only enters the initial inverse ``I / λ``

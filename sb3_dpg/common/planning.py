@@ -30,8 +30,11 @@ def _is_integer(value: object) -> bool:
     return isinstance(value, numbers.Integral) and not isinstance(value, bool)
 
 
-def _check_trial_length(n_envs: int, n_episodes: int | None, n_steps: int | None) -> int:
-    """:return: the episodes per trial (1 when neither ``n_episodes`` nor ``n_steps`` is given)"""
+def check_trial_length(n_envs: int, n_episodes: int | None, n_steps: int | None) -> int:
+    """
+    :raises ValueError: naming the argument, for a trial length that is not one
+    :return: the episodes per trial (1 when neither ``n_episodes`` nor ``n_steps`` is given)
+    """
     if not (_is_integer(n_envs) and n_envs >= 1):
         raise ValueError(f"n_envs must be an integer >= 1, got {n_envs!r}")
     if n_episodes is not None and n_steps is not None:
@@ -58,7 +61,7 @@ def trial_timesteps(
     :return: the trial's environment steps, or ``None`` when it is not fixed (episodes of an env
         without a time limit)
     """
-    episodes = _check_trial_length(n_envs, n_episodes, n_steps)
+    episodes = check_trial_length(n_envs, n_episodes, n_steps)
     if n_steps is not None:
         return int(n_steps) * int(n_envs)
     if horizon is None:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import math
 from abc import abstractmethod
@@ -37,7 +38,11 @@ def check_action_space(action_space: spaces.Space) -> None:
     if len(action_space.shape) != 1:
         raise ValueError(f"Only flat (1-D) Box action spaces are supported, got shape {action_space.shape}")
     if not (np.all(np.isfinite(action_space.low)) and np.all(np.isfinite(action_space.high))):
-        raise ValueError(f"The action space {action_space} must have finite bounds (actions are clipped to it)")
+        raise ValueError(
+            f"The action space {action_space} must have finite bounds (actions are clipped to it and the "
+            "policy acts in its normalised box). Wrap the env in a gymnasium.ActionWrapper whose action_space "
+            "is a Box of the finite range the env should receive (its action() can pass the action through)."
+        )
 
 
 class LinearPolicy(BasePolicy):
@@ -52,7 +57,8 @@ class LinearPolicy(BasePolicy):
     :param observation_space: a flat Box
     :param action_space: a flat, bounded Box
     :param lr_schedule: unused (SB3 signature); the step rule lives in the algorithm
-    :param features: the policy features ``φ``: ``"rbf"``, ``"linear"``, a FeatureMap or a callable
+    :param features: the policy features ``φ``: ``"rbf"``, ``"linear"``, a FeatureMap (copied: its arrays
+        become this policy's buffers, which another policy built from the same map must not share) or a callable
     :param features_kwargs: keyword arguments of the feature map
     :param value_features: the baseline features ``ψ``: a feature map's name, a FeatureMap or a callable;
         ``"policy"``: ``[φ(s), 1]`` (or ``φ`` itself when it already has a constant); ``None``: the policy
@@ -100,6 +106,8 @@ class LinearPolicy(BasePolicy):
         if not init_scale >= 0:
             raise ValueError(f"init_scale must be >= 0, got {init_scale}")
         rng = np.random.default_rng(seed)
+        # One copy of both, so a map given as the policy's and the baseline's features stays one map.
+        features, value_features = copy.deepcopy((features, value_features))
         self.feature_map: FeatureMap = make_feature_map(features, observation_space, rng, **(features_kwargs or {}))
         self.value_map: FeatureMap = self._make_value_map(value_features, value_features_kwargs, observation_space, rng)
         self._value_extends_policy = isinstance(self.value_map, WithBias) and self.value_map.base is self.feature_map
@@ -181,6 +189,13 @@ class LinearPolicy(BasePolicy):
             self._register_numpy_buffer(f"critic_{name}", array)
 
     def load_state_dict(self, state_dict: Any, strict: bool = True, assign: bool = False) -> Any:
+        if assign:
+            # assign=True would replace the buffers by the file's tensors, and θ, the features and the
+            # critic, which are numpy views of the buffers, would keep their old values.
+            raise ValueError(
+                "LinearPolicy.load_state_dict does not support assign=True: its buffers share memory with the "
+                "numpy arrays that act and learn. Load with assign=False (the default), which copies in place."
+            )
         saved = state_dict.get("critic_weights")
         # A file saved before linear features had a quadratic default baseline was trained with [φ, 1].
         if self._constructor_kwargs["value_features"] is None and saved is not None:
@@ -297,11 +312,7 @@ class LinearPolicy(BasePolicy):
         :return: the baseline features ``ψ(s)``, ``(N, n_ψ)``
         """
         if self._value_extends_policy:
-            # Filling an empty array costs a third of concatenating a column of ones.
-            psi = np.empty((phi.shape[0], phi.shape[1] + 1))
-            psi[:, :-1] = phi
-            psi[:, -1] = 1.0
-            return psi
+            return np.concatenate([phi, np.ones((len(phi), 1))], axis=1)
         if self.value_map is self.feature_map:
             return phi
         return self.value_map(observations)
@@ -409,7 +420,7 @@ class LinearPolicy(BasePolicy):
         """
 
     def importance_weights(
-        self, actions: np.ndarray, mean: np.ndarray, behaviour_mean: np.ndarray, behaviour_std: float
+        self, actions: np.ndarray, mean: np.ndarray, behaviour_mean: np.ndarray, behaviour_std: float | np.ndarray
     ) -> np.ndarray | None:
         """
         :return: ``ρ_t = π_θ(a_t|s_t) / β(a_t|s_t)``, or ``None`` where no correction is needed
@@ -424,7 +435,7 @@ class LinearPolicy(BasePolicy):
         rewards: np.ndarray,
         actions: np.ndarray,
         behaviour_mean: np.ndarray,
-        behaviour_std: float,
+        behaviour_std: float | np.ndarray,
         theta: np.ndarray | None = None,
         terminal: np.ndarray | None = None,
     ) -> tuple[CriticFit, np.ndarray]:
@@ -438,7 +449,8 @@ class LinearPolicy(BasePolicy):
         :param rewards: ``(T,)``
         :param actions: behaviour actions, unclipped, ``(T, m)``
         :param behaviour_mean: the behaviour policy's means at collection time
-        :param behaviour_std: the behaviour policy's standard deviation
+        :param behaviour_std: the behaviour policy's standard deviation: a float, or one per row (a critic
+            window of trials collected at different σ)
         :param theta: the parameters to evaluate (default: the current θ)
         :param terminal: the rows whose next state is a true terminal state (``None``: none)
         :return: the critic fit and ``g``
@@ -456,7 +468,7 @@ class LinearPolicy(BasePolicy):
         rewards: np.ndarray,
         actions: np.ndarray,
         behaviour_mean: np.ndarray,
-        behaviour_std: float,
+        behaviour_std: float | np.ndarray,
         theta: np.ndarray | None = None,
         instrument_mean: np.ndarray | None = None,
         terminal: np.ndarray | None = None,
@@ -485,6 +497,8 @@ class LinearPolicy(BasePolicy):
         # The action features enter the fit in units of the offsets' RMS (about the behaviour σ), and their
         # weights are converted back: the same model of Q, but the ridge weighs the same whatever σ is. In
         # absolute units the features shrink with σ, and as σ anneals the ridge ends up holding the curvature.
+        # The critic's own weights (and the saved critic_weights) stay in these units; the fit returned
+        # has w and H in the policy's.
         unit = math.sqrt(float(np.mean(offset * offset))) or 1.0
         if instruments is not None:
             instrument_curvature = self.curvature_features(actions - instrument_mean)

@@ -63,7 +63,7 @@ class LinearGaussianPolicy(LinearPolicy):
         return compatible.T @ projection / len(phi)
 
     def importance_weights(
-        self, actions: np.ndarray, mean: np.ndarray, behaviour_mean: np.ndarray, behaviour_std: float
+        self, actions: np.ndarray, mean: np.ndarray, behaviour_mean: np.ndarray, behaviour_std: float | np.ndarray
     ) -> np.ndarray | None:
         if np.ndim(behaviour_std) == 0 and behaviour_std == self.std and np.array_equal(mean, behaviour_mean):
             return None  # on-policy: ρ ≡ 1

@@ -19,7 +19,7 @@ class SPG(LinearPolicyGradient):
 
     :param policy: ``"LinearPolicy"`` (:class:`LinearGaussianPolicy`), or the env
     :param env: the environment or its id
-    :param step_rule: the step rule (default ``"decay"``)
+    :param step_rule: the step rule (default ``"trust_region"``)
     :param step_rule_kwargs: its keyword arguments
     :param direction: ``"vanilla"`` (``d = g``) or ``"natural"`` (``d = w``)
     :param policy_std: ``σ_π``, the target policy's fixed standard deviation
