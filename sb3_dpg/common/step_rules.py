@@ -509,8 +509,8 @@ class TrustRegionStep(StepRule):
         curvature is rarely concave, the Newton step seldom applies, and at a constant radius the
         policy keeps moving by ``ε`` a trial along the critic's noisy directions, and some runs wander off
         (NDPG on Pendulum-v1 with 13 × 13 angle RBF features, 100k steps, 6 seeds, the mean return of
-        200 episodes: -179 ± 35 with the decay alone, -288 ± 218 at a constant radius, one seed at
-        -841; -158 ± 4 with Kesten's rule too). The radii still sum to infinity (``Σ ε_t = ∞``,
+        200 episodes: -200 ± 72 with the decay alone, -305 ± 127 at a constant radius, one seed at
+        -591; -157 ± 4 with Kesten's rule too). The radii still sum to infinity (``Σ ε_t = ∞``,
         Robbins & Monro 1951), so the policy can travel any distance. ``None``: no time decay
     :param reversal_decay: in the averaging phase, the reversals of the direction after which Kesten's rule
         has halved the radius (default 10), so that a policy the critic's noise moves back and forth stops
@@ -540,7 +540,7 @@ class TrustRegionStep(StepRule):
         radius set do not count, so a policy still far from a maximum keeps moving. The default, 0.5,
         is where the default exploration's anneal (``"adaptive"``, ``"anneal"``) stops: while σ falls, the maximiser of
         the σ-smoothed objective moves, and averaging would hold θ behind it (on the Toy MDP, with σ
-        annealed to the end of the run, 19.37 instead of 19.66). ``None`` keeps ``η``
+        annealed to the end of the run, 19.36 instead of 19.69). ``None`` keeps ``η``
     :param max_step_norm: cap on ``‖Δθ‖``
     """
 
