@@ -1,7 +1,7 @@
 """
 Speed and memory benchmarks of sb3-dpg, measured side by side in one run on one machine.
 
-    python benchmarks/bench.py            # full run (about 7 minutes on 2 idle cores)
+    python benchmarks/bench.py            # full run (10.6 min in the committed RESULTS.md, 2 cores)
     python benchmarks/bench.py --quick    # smaller step counts and grid slice (about 2 minutes)
 
 Sections (issue 5):
