@@ -422,7 +422,13 @@ def relative_gain_error(gain: np.ndarray, optimal: np.ndarray) -> float:
     gain, optimal = np.asarray(gain, dtype=np.float64), np.asarray(optimal, dtype=np.float64)
     if gain.shape != optimal.shape:
         raise ValueError(f"The gains have different shapes: {gain.shape} and {optimal.shape}")
-    return float(np.linalg.norm(gain - optimal) / np.linalg.norm(optimal))
+    scale = np.linalg.norm(optimal)
+    if scale == 0.0:
+        raise ValueError(
+            "The optimal gain is zero (no state cost, or actions without effect), so a relative error is "
+            "undefined: compare np.linalg.norm(gain - optimal) instead."
+        )
+    return float(np.linalg.norm(gain - optimal) / scale)
 
 
 # ----------------------------------------------------------------------------------------------

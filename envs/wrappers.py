@@ -117,7 +117,9 @@ def reward_factor_of(env_id: str) -> float:
         :func:`make_scaled_env`); divide a return by it to undo the scale
     """
     spec = gym.spec(env_id)
-    if spec.entry_point != f"{__name__}:make_scaled_env":
+    # Registered with the entry point as a string or as the function itself.
+    entry_point = load_env_creator(spec.entry_point) if isinstance(spec.entry_point, str) else spec.entry_point
+    if entry_point is not make_scaled_env:
         return 1.0
     return float(spec.kwargs.get("reward_factor", 1.0))
 

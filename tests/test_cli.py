@@ -47,6 +47,13 @@ def test_grid_values_that_are_not_numbers_are_rejected(key, text):
         parse_grid_values(text, key)
 
 
+def test_behaviour_std_takes_numbers_and_the_exploration_rules_names():
+    assert parse_grid_values("constant", "behaviour_std") == ["constant"]
+    assert parse_grid_values("0.1,adaptive", "behaviour_std") == [0.1, "adaptive"]
+    with pytest.raises(argparse.ArgumentTypeError, match=r"'wide' is not a number or one of \['adaptive'"):
+        parse_grid_values("wide", "behaviour_std")
+
+
 def test_numeric_parameters_come_from_the_constructors():
     names = numeric_parameters()
     assert {"behaviour_std", "critic_ridge", "gamma", "step_rule_kwargs.a", "step_rule_kwargs.c"} <= names
@@ -159,11 +166,21 @@ def test_usage_errors(tmp_path, capsys):
     assert "--timesteps is required" not in printed
     with pytest.raises(SystemExit) as error:
         main(["sweep", "DPG", "ToyMDP-v0", "--grid", "behaviour_std=0.1,O.2", "--out", str(tmp_path)])
-    assert error.value.code == 2 and "'O.2' is not a number, as behaviour_std needs" in capsys.readouterr().err
+    assert error.value.code == 2 and "'O.2' is not a number or one of ['adaptive'" in capsys.readouterr().err
     with pytest.raises(SystemExit):
         main(["train", "DPG", "ToyMDP-v0", "--param", "behaviour_std=high", "--out", str(tmp_path)])
     assert "'high' is not a number" in capsys.readouterr().err
     assert not any(tmp_path.iterdir())  # every error came before a run
+    with pytest.raises(SystemExit) as error:
+        main(["train", "DPG", "ToyMDP-v0", "--timesteps", "0", "--out", str(tmp_path)])
+    assert error.value.code == 2 and "--timesteps must be at least 1" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as error:
+        main(["train", "DPG", "ToyMDP-v0", "--reference", "optimum=high", "--out", str(tmp_path)])
+    assert error.value.code == 2 and "--reference 'optimum=high' must be a number" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as error:
+        main(["reproduce", "4-22", "--as-published", "--quick", "--out", str(tmp_path)])
+    assert error.value.code == 2 and "do not apply to --as-published" in capsys.readouterr().err
+    assert not any(tmp_path.iterdir())  # these errors came before a run, too
     with pytest.raises(SystemExit):
         main(["plot", str(tmp_path / "missing")])
     with pytest.raises(SystemExit):

@@ -24,6 +24,7 @@ from sb3_dpg.experiments.plotting import (
 from sb3_dpg.experiments.results import flatten_params, load_results
 from sb3_dpg.experiments.runner import RunSpec, default_total_timesteps, merge_params, resolve_algorithm, run
 from sb3_dpg.experiments.sweep import (
+    COMBINED_CSV,
     ProgressPrinter,
     expand_grid,
     failed_run_ids,
@@ -32,6 +33,7 @@ from sb3_dpg.experiments.sweep import (
     retry_failed,
     run_file,
     run_sweep,
+    set_dotted,
 )
 
 # 5 trials of 20 steps on the Toy MDP, 2 greedy episodes per evaluation: a run takes ~0.05 s.
@@ -159,6 +161,16 @@ def test_expand_grid_is_the_product_with_dotted_keys():
     assert flatten_params(points[0]) == {"behaviour_std": 0.1, "step_rule_kwargs.b": 10}
 
 
+def test_grid_points_do_not_share_a_dict_value():
+    grid = {"step_rule_kwargs": [{"a": 1}], "step_rule_kwargs.b": [10, 50]}
+    assert expand_grid(grid) == [{"step_rule_kwargs": {"a": 1, "b": 10}}, {"step_rule_kwargs": {"a": 1, "b": 50}}]
+    assert grid["step_rule_kwargs"] == [{"a": 1}]  # the caller's grid is left as it was
+    params = {}
+    set_dotted(params, "step_rule_kwargs.b", 50)
+    set_dotted(params, "step_rule_kwargs", {"a": 2})
+    assert params == {"step_rule_kwargs": {"b": 50, "a": 2}}
+
+
 def test_grid_specs_label_what_varies():
     specs = grid_specs("DPG", "ToyMDP-v0", {"step_rule_kwargs.b": [10, 50]}, seeds=3, params={"step_rule_kwargs": {"a": 2}})
     assert len(specs) == 6 and [spec.seed for spec in specs] == [0, 1, 2, 0, 1, 2]
@@ -195,6 +207,29 @@ def test_sweep_writes_tidy_csvs_and_resumes_only_missing_runs(tmp_path):
     )
     assert run_sweep(specs, tmp_path, n_workers=1).executed == []
     assert sorted(run_sweep(specs, tmp_path, n_workers=1, resume=False).executed) == sorted(ids)
+
+
+def test_the_table_of_a_sweep_holds_its_own_runs_only(tmp_path):
+    # Two settings into one folder: their labels are the same (only a grid's values name a curve).
+    def specs(sigma: float, seeds: int) -> list[RunSpec]:
+        params = {**TINY["params"], "behaviour_std": sigma}
+        return grid_specs("NDPG", "ToyMDP-v0", seeds=seeds, total_timesteps=100, params=params)
+
+    run_sweep(specs(0.1, 2), tmp_path, n_workers=1)
+    second = specs(0.4, 3)
+    run_sweep(second, tmp_path, n_workers=1)
+    assert sorted(load_results(tmp_path)["run_id"].unique()) == sorted(spec.run_id for spec in second)
+
+
+def test_a_sweep_whose_runs_all_fail_leaves_no_table_of_earlier_ones(tmp_path, monkeypatch):
+    marker = tmp_path / "fail-now"
+    monkeypatch.setenv(FLAKY_MARKER, str(marker))
+    specs = [tiny_spec(env_id="FlakyToyMDP-v0")]
+    run_sweep(specs, tmp_path / "out", n_workers=1)
+    assert (tmp_path / "out" / COMBINED_CSV).is_file()
+    marker.touch()
+    result = run_sweep(specs, tmp_path / "out", n_workers=1, resume=False)
+    assert result.failed == [specs[0].run_id] and not (tmp_path / "out" / COMBINED_CSV).exists()
 
 
 def test_a_failing_run_is_recorded_and_does_not_stop_the_others(tmp_path, capsys):

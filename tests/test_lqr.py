@@ -201,6 +201,8 @@ def test_relative_gain_error() -> None:
     assert relative_gain_error(np.array([[3.0, 5.0]]), optimum) == pytest.approx(0.2)
     with pytest.raises(ValueError, match="shapes"):
         relative_gain_error(np.zeros((2, 1)), optimum)
+    with pytest.raises(ValueError, match=r"optimal gain is zero.*np\.linalg\.norm"):
+        relative_gain_error(np.ones((1, 2)), np.zeros((1, 2)))
 
 
 # --------------------------------------------------------------------------------------------
@@ -238,6 +240,17 @@ def test_reward_factor_of_unscaled_env_is_one() -> None:
     assert reward_factor_of("ToyMDPSmallReward-v0") == 0.01
     assert reward_factor_of("CartPoleMDPLargeReward-v0") == 100.0
     assert reward_factor_of("GridWorldMDPWideAction-v0") == 1.0
+
+
+def test_reward_factor_of_an_env_registered_with_the_function_itself() -> None:
+    from sb3_dpg_envs.wrappers import make_scaled_env
+
+    env_id = "ToyMDPTinyRewardByCallable-v0"
+    gym.register(env_id, entry_point=make_scaled_env, kwargs={"base_id": "ToyMDP-v0", "reward_factor": 0.001})
+    try:
+        assert reward_factor_of(env_id) == 0.001
+    finally:
+        del gym.registry[env_id]
 
 
 def test_wrapper_helpers_validate_their_factor() -> None:

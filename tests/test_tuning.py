@@ -211,3 +211,27 @@ def test_a_registered_step_rule_with_a_search_space_is_tunable() -> None:
         del STEP_RULES["halved_test"], STEP_RULE_SEARCH_SPACES["halved_test"]
     with pytest.raises(ValueError, match="register_step_rule"):
         tuning.sample_params(optuna.create_study().ask(), "dpg", step_rule="no_such_rule")
+
+
+def test_overrides_are_fixed_not_searched(monkeypatch: pytest.MonkeyPatch) -> None:
+    built = {}
+    make_model = zoo.ZooConfig.make_model
+
+    def recording_make_model(self, seed=None, verbose=0, **overrides):
+        model = make_model(self, seed, verbose, **overrides)
+        built.update(critic_ridge=model.policy.critic.ridge, n_episodes=model.n_episodes)
+        return model
+
+    monkeypatch.setattr(zoo.ZooConfig, "make_model", recording_make_model)
+    overrides = {**TWO_EPISODES, "critic_ridge": 0.5, "n_episodes": 2}
+    tuning.objective(ask(), "ndpg", "ToyMDP-v0", n_timesteps=40, hyperparams_overrides=overrides)
+    assert built == {"critic_ridge": 0.5, "n_episodes": 2}
+
+
+def test_a_mistyped_target_leaves_the_study_usable(tmp_path: Path) -> None:
+    storage = str(tmp_path / "journal.log")
+    with pytest.raises(KeyError, match="GridWorldMDP-v9"):
+        tuning.run_study("s", storage, 1, "dpg", "GridWorldMDP-v9", sampler="random", pruner="none", seed=0, **TINY)
+    with pytest.raises(ValueError, match="No search space for step_rule 'trust_regoin'"):
+        tuning.run_study("s", storage, 1, "dpg", "ToyMDP-v0", step_rule="trust_regoin", sampler="random", seed=0, **TINY)
+    tuning.run_study("s", storage, 1, "dpg", "ToyMDP-v0", sampler="random", pruner="none", seed=0, **TINY)

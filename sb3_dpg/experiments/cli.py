@@ -60,12 +60,21 @@ def parse_assignment(text: str) -> tuple[str, str]:
     return key.strip(), value.strip()
 
 
+def parse_reference(text: str) -> tuple[str, float]:
+    """:return: ``(label, level)`` of ``"label=value"``, the value a number"""
+    label, value = parse_assignment(text)
+    try:
+        return label, float(value)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"the level of --reference {text!r} must be a number") from None
+
+
 def parse_grid_values(text: str, key: str | None = None) -> list[Any]:
     """
     :param text: comma-separated values, e.g. ``0,0.05,0.1`` or ``vanilla,natural`` or
         ``"{'a': 1},{'a': 2}"``
     :param key: the parameter the values are for: a parameter whose default is a number (see
-        :func:`numeric_parameters`) takes only numbers (and ``None``)
+        :func:`numeric_parameters`) takes only numbers (and ``None``), and the words of :func:`named_values`
     :return: the values
     :raises argparse.ArgumentTypeError: when a value is not a number where one is expected, or the
         values mix numbers and words
@@ -79,12 +88,23 @@ def parse_grid_values(text: str, key: str | None = None) -> list[Any]:
     if not values:
         raise argparse.ArgumentTypeError(f"no values in {text!r}")
     numbers = [_is_number(value) for value in values]
-    words = [value for value in values if isinstance(value, str)]
+    named = named_values(key)
+    words = [value for value in values if isinstance(value, str) and value not in named]
     expects_number = key is not None and key in numeric_parameters()
     if words and (expects_number or any(numbers)):
         what = key or "a grid of numbers"
-        raise argparse.ArgumentTypeError(f"{words[0]!r} is not a number, as {what} needs (values {text!r})")
+        names = f" or one of {sorted(named)}" if named else ""
+        raise argparse.ArgumentTypeError(f"{words[0]!r} is not a number{names}, as {what} needs (values {text!r})")
     return values
+
+
+def named_values(key: str | None) -> frozenset[str]:
+    """:return: the words a numeric parameter also takes: the exploration rules' names for ``behaviour_std``"""
+    if key == "behaviour_std":
+        from sb3_dpg.common.exploration import EXPLORATION_RULES
+
+        return frozenset(EXPLORATION_RULES)
+    return frozenset()
 
 
 def _is_number(value: Any) -> bool:
@@ -167,7 +187,9 @@ def _run_settings(args: argparse.Namespace, parser: argparse.ArgumentParser, alg
             del model_kwargs["policy"]  # the default: left out, so the run ids are those of a run without --config
     env_kwargs.update(_params(args.env_kwarg, parser))
     params = merge_params(model_kwargs, _params(args.param, parser))
-    timesteps = args.timesteps or file_timesteps
+    timesteps = args.timesteps if args.timesteps is not None else file_timesteps
+    if timesteps is not None and not float(timesteps) >= 1:
+        parser.error(f"--timesteps must be at least 1, got {timesteps!r}")
     if timesteps is None and args.env not in PROTOCOLS:
         parser.error(f"--timesteps is required for {args.env} (the thesis gives budgets for {', '.join(PROTOCOLS)})")
     return {
@@ -210,7 +232,7 @@ def _plot_and_summarise(results_path: Path, png_path: Path, args: argparse.Names
     results = load_results(results_path)
     group_by = getattr(args, "group_by", None) or "config"
     references = {} if getattr(args, "no_reference", False) else default_reference_levels(results)
-    references.update({key: float(value) for key, value in map(parse_assignment, getattr(args, "reference", None) or ())})
+    references.update(dict(getattr(args, "reference", None) or ()))
     plot_learning_curves(results, group_by=group_by, reference_levels=references, out_path=png_path)
     table = summary_table(results, group_by=group_by)
     table.to_csv(png_path.with_name(SUMMARY_CSV), index=False)
@@ -318,6 +340,11 @@ def _reproduce(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int
             parser.error(
                 f"no as-published recipe for figure {args.figure!r}; choose one of {list(as_published.AS_PUBLISHED_FIGURES)}"
             )
+        if args.quick or args.force:
+            parser.error(
+                "--quick and --force do not apply to --as-published: its runs keep the thesis's budgets and resume; "
+                "pass another --out (or delete the folder) to rerun them"
+            )
         out = Path(args.out or Path("results") / _slug(f"as-published-{args.figure}"))
         as_published.reproduce_as_published(args.figure, out, seeds=args.seeds, workers=args.workers)
         return 0
@@ -422,7 +449,11 @@ def _add_run_arguments(parser: argparse.ArgumentParser, default_seeds: int) -> N
 
 def _add_reference_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
-        "--reference", action="append", metavar="LABEL=VALUE", help="extra horizontal reference line (repeatable)"
+        "--reference",
+        action="append",
+        type=parse_reference,
+        metavar="LABEL=VALUE",
+        help="extra horizontal reference line (repeatable)",
     )
     parser.add_argument(
         "--no-reference",

@@ -13,6 +13,7 @@ Layout of a results directory ``results/<name>/``::
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import itertools
 import json
@@ -61,7 +62,10 @@ def set_dotted(params: dict[str, Any], key: str, value: Any) -> None:
         target = target.setdefault(parent, {})
         if not isinstance(target, dict):
             raise ValueError(f"Cannot set {key!r}: {parent!r} is already set to a non-dict value")
-    target[leaf] = value
+    if isinstance(value, dict) and isinstance(target.get(leaf), dict):
+        target[leaf] = {**target[leaf], **value}  # keeps the entries set before by dotted keys
+    else:
+        target[leaf] = value
 
 
 def expand_grid(grid: Mapping[str, Sequence[Any]]) -> list[dict[str, Any]]:
@@ -79,7 +83,9 @@ def expand_grid(grid: Mapping[str, Sequence[Any]]) -> list[dict[str, Any]]:
     for combination in itertools.product(*grid.values()):
         point: dict[str, Any] = {}
         for key, value in zip(grid, combination, strict=True):
-            set_dotted(point, key, value)
+            # A copy: a dict value would otherwise be shared by every point, and a dotted key's write
+            # into one point would change them all (and the caller's grid).
+            set_dotted(point, key, copy.deepcopy(value))
         points.append(point)
     return points
 
@@ -396,7 +402,7 @@ def run_sweep(
         raise ValueError(f"n_workers must be >= 1, got {n_workers}")
     out_dir = Path(out_dir)
     unique = list({spec.run_id: spec for spec in specs}.values())
-    manifest = _update_manifest(out_dir, unique)
+    _update_manifest(out_dir, unique)
     result = SweepResult(out_dir)
     pending = []
     for spec in unique:
@@ -422,10 +428,14 @@ def run_sweep(
             (result.failed if outcome.result is None else result.completed).append(outcome.spec.run_id)
             if on_outcome is not None:
                 on_outcome(outcome, len(result.outcomes), len(tasks))
-    finished_files = [run_file(out_dir, run_id) for run_id in manifest]
+    # The table holds this call's runs only: the folder's manifest may also list runs of other
+    # settings, which share labels with these (a label names only what the grid varies).
+    finished_files = [run_file(out_dir, spec.run_id) for spec in unique]
     finished_files = [path for path in finished_files if path.is_file()]
     if finished_files:
         combine_csv_files(finished_files, out_dir / COMBINED_CSV)
+    else:
+        (out_dir / COMBINED_CSV).unlink(missing_ok=True)  # no run finished: no table of earlier ones
     return result
 
 

@@ -260,7 +260,9 @@ def objective(
     :return: the score of the trained model
     """
     config = load_config(algorithm, env_id, **(hyperparams_overrides or {}))
-    sampled = sample_hyperparams(trial, algorithm, step_rule)
+    # What the overrides fix is not searched: a sampled value would replace the fixed one.
+    fixed = set(hyperparams_overrides or ())
+    sampled = {name: value for name, value in sample_hyperparams(trial, algorithm, step_rule).items() if name not in fixed}
     model_seed = None if seed is None else seed + trial.number
     model = config.make_model(seed=model_seed, **sampled)
     callbacks = config.make_callbacks()
@@ -381,6 +383,10 @@ def run_study(
     algorithm = zoo_name(algorithm)
     step_rule = algorithm_class(algorithm).default_step_rule if step_rule is None else step_rule
     worker_id = default_worker_id() if worker_id is None else worker_id
+    # A mistyped env, zoo key or step rule fails here, before the study records its target.
+    load_config(algorithm, env_id, **(hyperparams_overrides or {}))
+    if step_rule not in STEP_RULE_SEARCH_SPACES:
+        raise ValueError(f"No search space for step_rule {step_rule!r}; choose one of {sorted(STEP_RULE_SEARCH_SPACES)}")
     study = optuna.create_study(
         study_name=study_name,
         storage=make_storage(storage),
