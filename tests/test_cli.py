@@ -200,11 +200,20 @@ def test_config_file(tmp_path):
     assert (results["n_eval_episodes"] == 2).all()  # the file's GreedyEvalCallback setting, a run parameter
 
 
+def test_a_config_file_that_is_not_yaml_is_a_usage_error(tmp_path, capsys):
+    config = tmp_path / "hyperparams.yml"
+    config.write_text("ToyMDP-v0:\n  behaviour_std: [0.2\n")
+    with pytest.raises(SystemExit) as error:
+        main(["train", "DPG", "ToyMDP-v0", "--config", str(config), "--out", str(tmp_path / "out")])
+    assert error.value.code == 2 and f"--config {config}" in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()
+
+
 def test_reproduce_passes_its_options_and_rejects_unknown_figures(tmp_path, monkeypatch, capsys):
     from sb3_dpg.experiments import figures
 
     calls = []
-    failed = {"4-5": 0, "4-22": 2}
+    failed = {"4-5": 0, "4-22": 2, "all": 0}
 
     def fake_reproduce(figure, out_dir, **options):
         calls.append((figure, out_dir, options))
@@ -214,6 +223,9 @@ def test_reproduce_passes_its_options_and_rejects_unknown_figures(tmp_path, monk
     assert main(["reproduce", "4-5", "--out", str(tmp_path), "--seeds", "3", "--quick", "--force"]) == 0
     assert calls == [("4-5", tmp_path, {"seeds": 3, "workers": None, "quick": True, "force": True})]
     assert main(["reproduce", "4-22", "--out", str(tmp_path)]) == 1  # runs failed: a non-zero exit
+    # Figure ids are normalised as the recipes' lookup does it.
+    assert main(["reproduce", "Fig-4-5", "--out", str(tmp_path)]) == 0 and calls[-1][0] == "4-5"
+    assert main(["reproduce", "ALL", "--out", str(tmp_path)]) == 0 and calls[-1][0] == "all"
 
     with pytest.raises(SystemExit) as error:
         main(["reproduce", "9-99"])
@@ -221,7 +233,7 @@ def test_reproduce_passes_its_options_and_rejects_unknown_figures(tmp_path, monk
     with pytest.raises(SystemExit):
         main(["reproduce"])
     assert "FIGURE to reproduce is required" in capsys.readouterr().err
-    assert len(calls) == 2
+    assert len(calls) == 4
 
 
 def test_reproduce_exits_with_one_when_runs_fail(tmp_path, monkeypatch, capsys):

@@ -157,6 +157,8 @@ def _slug(text: str) -> str:
 
 
 def _run_settings(args: argparse.Namespace, parser: argparse.ArgumentParser, algorithms: Sequence[str]) -> dict[str, Any]:
+    import yaml
+
     from sb3_dpg.experiments import zoo
 
     try:
@@ -169,7 +171,8 @@ def _run_settings(args: argparse.Namespace, parser: argparse.ArgumentParser, alg
     if args.config:
         try:
             config = zoo.load_config(resolve_algorithm(algorithms[0])[0], args.env, path=args.config)
-        except (OSError, KeyError, ValueError) as error:
+        except (OSError, KeyError, ValueError, SyntaxError, NameError, yaml.YAMLError) as error:
+            # SyntaxError, NameError: a policy_kwargs string that does not evaluate; YAMLError: the file itself.
             parser.error(f"--config {args.config}: {error.args[0] if error.args else error}")
         model_kwargs, env_kwargs = dict(config.model_kwargs), dict(config.env_kwargs)
         n_envs, file_timesteps = config.n_envs, config.n_timesteps
@@ -333,6 +336,7 @@ def _reproduce(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int
         return 0
     if args.figure is None:
         parser.error("the FIGURE to reproduce is required (e.g. 4-22, or all)")
+    args.figure = figures.normalise_figure_id(args.figure)
     if args.as_published:
         from sb3_dpg.experiments import as_published
 

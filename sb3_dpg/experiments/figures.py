@@ -457,13 +457,14 @@ def get_recipe(figure: str) -> FigureRecipe:
     :return: its recipe
     """
     recipes = figure_recipes()
-    key = _normalise_id(figure)
+    key = normalise_figure_id(figure)
     if key not in recipes:
         raise ValueError(f"Unknown figure {figure!r}: choose one of {', '.join(recipes)} or 'all'")
     return recipes[key]
 
 
-def _normalise_id(figure: str) -> str:
+def normalise_figure_id(figure: str) -> str:
+    """:return: ``"4-22"`` for ``"4-22"``, ``"4.22"``, ``"fig-4-22"`` or ``"Figure 4-22"`` (and ``"all"`` for ``"ALL"``)"""
     text = str(figure).strip().lower()
     for prefix in ("figure", "fig"):
         if text.startswith(prefix):
