@@ -120,6 +120,8 @@ def test_the_constructor_names_the_callback_for_the_removed_evaluation_arguments
             NDPG(TOY, **{name: value})
     with pytest.raises(TypeError, match="unexpected keyword arguments \\['n_eval_steps'\\]"):
         NDPG(TOY, n_eval_steps=3)
+    with pytest.raises(TypeError, match="\\['critic_ridg'\\] \\(did you mean: 'critic_ridg' -> 'critic_ridge'\\?\\)"):
+        NDPG(TOY, critic_ridg=0.1)
 
 
 class RecordingWriter(KVWriter):

@@ -11,6 +11,7 @@ import pandas as pd
 import pytest
 
 from sb3_dpg.experiments.cli import build_parser, main, numeric_parameters, parse_grid_values, parse_value
+from sb3_dpg.experiments.configurations import FIGURE_4_22
 from sb3_dpg.experiments.plotting import bootstrap_ci
 from sb3_dpg.experiments.results import load_results
 from sb3_dpg.experiments.sweep import failed_run_ids
@@ -134,6 +135,10 @@ def test_sweep_with_a_failing_point_then_retry_and_plot(tmp_path, capsys):
     assert main([*argv, "--retry-failed"]) == 1
     printed = capsys.readouterr().out
     assert printed.count("FAILED") == 2 and "2 finished run(s) skipped" in printed
+    # A grid point added since: --retry-failed does not start it, and says so.
+    grown = [*argv[:4], "behaviour_std=0.3,0.4,-1", *argv[5:]]
+    assert main([*grown, "--retry-failed"]) == 1
+    assert "2 run(s) never started, left alone by --retry-failed" in capsys.readouterr().out
 
     png = tmp_path / "by_b.png"
     assert main(["plot", str(out), "--out", str(png), "--group-by", "step_rule_kwargs.b", "--no-reference"]) == 0
@@ -170,6 +175,14 @@ def test_usage_errors(tmp_path, capsys):
     with pytest.raises(SystemExit):
         main(["train", "DPG", "ToyMDP-v0", "--param", "behaviour_std=high", "--out", str(tmp_path)])
     assert "'high' is not a number" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as error:
+        main(["sweep", "DPG", "ToyMDP-v0", "--grid", "critic_ridg=0.1,0.2", "--out", str(tmp_path)])
+    printed = capsys.readouterr().err
+    assert error.value.code == 2 and "['critic_ridg'] is not an argument of DPG" in printed
+    assert "'critic_ridg' -> 'critic_ridge'" in printed
+    with pytest.raises(SystemExit) as error:
+        main(["train", "SPG", "ToyMDP-v0", "--param", "behaviour_sd=0.2", "--out", str(tmp_path)])
+    assert error.value.code == 2 and "'behaviour_sd' -> 'behaviour_std'" in capsys.readouterr().err
     assert not any(tmp_path.iterdir())  # every error came before a run
     with pytest.raises(SystemExit) as error:
         main(["train", "DPG", "ToyMDP-v0", "--timesteps", "0", "--out", str(tmp_path)])
@@ -181,10 +194,12 @@ def test_usage_errors(tmp_path, capsys):
         main(["reproduce", "4-22", "--as-published", "--quick", "--out", str(tmp_path)])
     assert error.value.code == 2 and "do not apply to --as-published" in capsys.readouterr().err
     assert not any(tmp_path.iterdir())  # these errors came before a run, too
-    with pytest.raises(SystemExit):
+    with pytest.raises(SystemExit) as error:
         main(["plot", str(tmp_path / "missing")])
-    with pytest.raises(SystemExit):
+    assert error.value.code == 2 and "missing" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as error:
         main(["sweep", "DPG", "ToyMDP-v0", "--seeds", "0"])
+    assert error.value.code == 2 and "--seeds" in capsys.readouterr().err
 
 
 def test_config_file(tmp_path):
@@ -198,6 +213,24 @@ def test_config_file(tmp_path):
     results = load_results(out)
     assert results["trial"].max() == 3 and (results["behaviour_std"] == 0.2).all()
     assert (results["n_eval_episodes"] == 2).all()  # the file's GreedyEvalCallback setting, a run parameter
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("Pendulm-v1:\n  n_timesteps: 1000\n", "The keys ['Pendulm-v1'] look like env ids"),
+        ("Pendulum-v1:\n  n_timesteps: 1000\n  critic_windw: 3\n", "['critic_windw'] is not an argument of NDPG"),
+    ],
+    ids=["keyed-by-a-mistyped-env", "a-mistyped-argument"],
+)
+def test_a_config_file_with_a_mistyped_key_is_a_usage_error(tmp_path, capsys, text, message):
+    config = tmp_path / "hyperparams.yml"
+    config.write_text(text)
+    with pytest.raises(SystemExit) as error:
+        main(["train", "NDPG", "Pendulum-v1", "--config", str(config), "--out", str(tmp_path / "out")])
+    printed = capsys.readouterr().err
+    assert error.value.code == 2 and message in printed and "--timesteps is required" not in printed
+    assert not (tmp_path / "out").exists()
 
 
 def test_a_config_file_that_is_not_yaml_is_a_usage_error(tmp_path, capsys):
@@ -273,15 +306,22 @@ def test_train_reads_a_shipped_zoo_file_with_a_policy_kwargs_string(tmp_path):
     argv = ["train", "NDPG", "GridWorldMDP-v0", "--config", str(config), "--seeds", "1", "--timesteps", "100"]
     code = main([*argv, "--out", str(out), "--no-save", "--workers", "1"])
     assert code == 0
-    assert (out / "results.csv").is_file()
+    # The entry's string "dict(features='rbf', features_kwargs=dict(n_centres=5), init_scale=0.0)", evaluated.
+    results = load_results(out)
+    assert (results["policy_kwargs.features"] == "rbf").all()
+    assert (results["policy_kwargs.features_kwargs.n_centres"] == 5).all()
 
 
 def test_reproduce_as_published_runs_the_authors_procedure(tmp_path: Path) -> None:
     out = tmp_path / "as-published"
     assert main(["reproduce", "4-22", "--as-published", "--seeds", "1", "--workers", "1", "--out", str(out)]) == 0
     assert (out / "summary.csv").is_file() and (out / "results.csv").is_file()
+    results = pd.read_csv(out / "results.csv")
+    # The author's procedure records the estimate before learning as trial 0; one curve per Figure 4-22 label.
+    assert (results.groupby("label")["trial"].min() == 0).all() and set(results["label"]) == set(FIGURE_4_22)
 
 
-def test_reproduce_as_published_rejects_a_figure_without_a_recipe() -> None:
-    with pytest.raises(SystemExit):
+def test_reproduce_as_published_rejects_a_figure_without_a_recipe(capsys) -> None:
+    with pytest.raises(SystemExit) as error:
         main(["reproduce", "4-1", "--as-published"])
+    assert error.value.code == 2 and "no as-published recipe for figure '4-1'" in capsys.readouterr().err

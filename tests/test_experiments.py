@@ -81,6 +81,10 @@ def test_run_spec_rejects_bad_input():
         tiny_spec(params={"seed": 3})
     with pytest.raises(ValueError, match="total_timesteps"):
         tiny_spec(total_timesteps=0)
+    # An argument the algorithm does not take fails here, not in every run; SPG's policy_std is not DPG's.
+    with pytest.raises(ValueError, match=r"\['policy_std'\] is not an argument of DPG"):
+        tiny_spec(algorithm="DPG", params={"policy_std": 0.3})
+    assert tiny_spec(algorithm="SPG", params={"policy_std": 0.3, "n_eval_episodes": 2}).params["policy_std"] == 0.3
 
 
 def test_resolve_algorithm_accepts_classes_and_figure_labels():
@@ -272,6 +276,14 @@ def test_retry_failed_recovers_a_transient_failure(tmp_path, monkeypatch):
     assert retried.completed == [flaky] and retried.skipped == [specs[1].run_id]
     assert failed_run_ids(tmp_path / "out") == [] and run_file(tmp_path / "out", flaky).is_file()
     assert load_results(tmp_path / "out")["run_id"].nunique() == 2
+
+
+def test_retry_failed_names_the_runs_it_leaves_unstarted(tmp_path):
+    done, never_run = grid_specs("DPG", "ToyMDP-v0", seeds=2, **TINY)
+    run_sweep([done], tmp_path, n_workers=1)
+    retried = run_sweep([done, never_run], tmp_path, n_workers=1, retry_failed=True)
+    assert retried.executed == [] and retried.skipped == [done.run_id]
+    assert retried.not_started == [never_run.run_id] and not run_file(tmp_path, never_run.run_id).exists()
 
 
 def _sorted_results(path: Path) -> pd.DataFrame:

@@ -132,6 +132,16 @@ def test_main_passes_the_shipped_conf_file_unless_given(monkeypatch: pytest.Monk
     assert seen[-1][1:] == ["--algo", "andpg", "--env", "ToyMDP-v0", "-conf", __file__]
 
 
+def test_an_unknown_script_is_named_with_the_choices(capsys: pytest.CaptureFixture[str]) -> None:
+    from sb3_dpg.experiments.cli import main as cli_main
+
+    with pytest.raises(SystemExit, match="Unknown rl_zoo3 script 'tran': choose one of train, enjoy"):
+        rl_zoo3_plugin.main(["tran", "--algo", "ndpg"])
+    with pytest.raises(SystemExit) as error:
+        cli_main(["zoo", "tran", "--algo", "ndpg"])
+    assert error.value.code == 2 and "invalid choice: 'tran'" in capsys.readouterr().err
+
+
 @pytest.fixture(scope="module")
 def zoo_runs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
     """

@@ -161,6 +161,19 @@ def test_the_tune_command_runs_and_reports_a_study(tmp_path: Path, capsys: pytes
     assert error.value.code == 2 and "another --study-name" in capsys.readouterr().err
 
 
+def test_a_trial_the_model_rejects_fails_alone_and_the_command_says_so(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    argv = ["--algo", "dpg", "--env", "ToyMDP-v0", "--study-name", "bad", "--storage", str(tmp_path / "study.log")]
+    argv += ["--n-trials", "2", "-n", "100", "--sampler", "random", "--pruner", "none", "--seed", "3"]
+    # n_steps=-5 is a valid name, so the study starts; every trial's constructor then rejects the value.
+    assert main(["tune", *argv, "-params", TWO_EPISODES_PARAM, "n_steps:-5"]) == 1
+    captured = capsys.readouterr()
+    assert "Study 'bad': 0 complete trials of 2; 2 failed" in captured.out
+    study = optuna.load_study(study_name="bad", storage=tuning.make_storage(str(tmp_path / "study.log")))
+    assert [trial.state for trial in study.trials] == [optuna.trial.TrialState.FAIL] * 2
+
+
 def test_two_worker_processes_finish_one_shared_study(tmp_path: Path) -> None:
     storage = tmp_path / "shared" / "study.log"
     command = [

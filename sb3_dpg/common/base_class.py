@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import collections
 import dataclasses
+import difflib
+import inspect
 import io
 import math
 import pathlib
@@ -12,6 +14,7 @@ import time
 import warnings
 import zipfile
 import zlib
+from collections.abc import Iterable
 from typing import Any, ClassVar, TypeVar
 
 import numpy as np
@@ -100,7 +103,34 @@ def _reject_unknown_arguments(cls: type, kwargs: dict[str, Any]) -> None:
             "callback=GreedyEvalCallback(eval_freq=..., n_eval_episodes=..., eval_env=...) "
             "(from sb3_dpg.common.callbacks) to learn(), and read its history."
         )
-    raise TypeError(f"{cls.__name__}() got unexpected keyword arguments {sorted(kwargs)}")
+    raise TypeError(f"{cls.__name__}() got unexpected keyword arguments {sorted(kwargs)}{_close_matches(cls, kwargs)}")
+
+
+def _close_matches(cls: type[LinearPolicyGradient], names: Iterable[str]) -> str:
+    accepted = sorted(cls.constructor_arguments())
+    closest = {name: difflib.get_close_matches(str(name), accepted, n=1) for name in names}
+    hints = [f"{name!r} -> {close[0]!r}" for name, close in closest.items() if close]
+    return f" (did you mean: {', '.join(hints)}?)" if hints else ""
+
+
+def check_argument_names(cls: type[LinearPolicyGradient], names: Iterable[str], where: str, also: Iterable[str] = ()) -> None:
+    """
+    Fail on names that are not keyword arguments of ``cls``'s constructor: for configuration files,
+    command lines and run specs, which would otherwise fail only when each run builds its model.
+
+    :param cls: the algorithm class
+    :param names: the argument names given
+    :param where: what gave them, for the message (e.g. the file's path)
+    :param also: further names that are accepted there (e.g. the evaluation's settings)
+    :raises ValueError: naming the unknown names and the closest accepted ones
+    """
+    accepted = cls.constructor_arguments() | set(also)
+    unknown = sorted(str(name) for name in names if name not in accepted)
+    if unknown:
+        raise ValueError(
+            f"{where}: {unknown} {'is not an argument' if len(unknown) == 1 else 'are not arguments'} of "
+            f"{cls.__name__}{_close_matches(cls, unknown)}; see help({cls.__name__}) for its arguments"
+        )
 
 
 class NonFiniteDataError(RuntimeError):
@@ -397,6 +427,19 @@ class LinearPolicyGradient(BaseAlgorithm):
             self._setup_model()
 
     # ------------------------------------------------------------------ construction
+
+    @classmethod
+    def constructor_arguments(cls) -> frozenset[str]:
+        """
+        :return: the keyword arguments the constructor takes: its own and those it passes on to the
+            classes above it, up to this one (which rejects any other)
+        """
+        names: set[str] = set()
+        for klass in cls.__mro__[: cls.__mro__.index(LinearPolicyGradient) + 1]:
+            if "__init__" in vars(klass):
+                parameters = inspect.signature(klass.__init__).parameters.values()
+                names |= {p.name for p in parameters if p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)}
+        return frozenset(names - {"self"})
 
     @classmethod
     def _is_policy(cls, policy: Any) -> bool:

@@ -223,7 +223,8 @@ class RBFFeatures(FeatureMap):
         if self._one_dimensional:
             # One dimension: the sum of squares has a single term, so squaring the (N, n) differences
             # is bitwise the einsum below, which costs several times as much for one observation.
-            squares = np.square(observations / self.widths - self.scaled_centres.T)
+            squares = observations / self.widths - self.scaled_centres.T
+            np.square(squares, out=squares)
         else:
             # The division promotes float32 observations to float64 (the widths' dtype): no separate cast.
             scaled = observations / self.widths

@@ -147,39 +147,11 @@ class ADPG(DPG):
         )
 
 
-class ANDPG(DPG):
+class ANDPG(ADPG):
     """
-    Adaptive natural DPG: ``Δθ = (c/√t) w / (gᵀw)`` (Islam 2015, eq. 2.25-2.26).
-    See :class:`DPG` for the parameters.
+    Adaptive natural DPG: ``Δθ = (c/√t) w / (gᵀw)`` (Islam 2015, eq. 2.25-2.26): :class:`ADPG`'s step
+    rule in the natural direction. See :class:`DPG` for the parameters.
     """
 
-    default_step_rule: ClassVar[str] = "adaptive"
-    thesis_settings: ClassVar[dict[str, Any]] = {"step_rule": "adaptive", **_ADAPTIVE_DEFAULTS}
-
-    def __init__(
-        self,
-        policy: Any = "LinearPolicy",
-        env: Any = None,
-        step_rule: Any = default_step_rule,
-        direction: str = "natural",
-        behaviour_std: Any = 0.4,
-        critic_window: int = 1,
-        critic_forgetting: float = 0.9,
-        critic_reward_centering: bool = False,
-        critic_gamma_start: float | None = None,
-        critic_actions: str = "behaviour",
-        **kwargs: Any,
-    ) -> None:
-        super().__init__(
-            policy,
-            env,
-            step_rule=step_rule,
-            direction=direction,
-            behaviour_std=behaviour_std,
-            critic_window=critic_window,
-            critic_forgetting=critic_forgetting,
-            critic_reward_centering=critic_reward_centering,
-            critic_gamma_start=critic_gamma_start,
-            critic_actions=critic_actions,
-            **kwargs,
-        )
+    def __init__(self, policy: Any = "LinearPolicy", env: Any = None, direction: str = "natural", **kwargs: Any) -> None:
+        super().__init__(policy, env, direction=direction, **kwargs)

@@ -33,7 +33,7 @@ LEARNING_CURVE_PNG = "learning_curve.png"
 # A bare (unquoted) value that is not a Python literal must be a word, such as adaptive or natural.
 _WORD = re.compile(r"[A-Za-z_][\w.-]*")
 
-#: The rl_zoo3 scripts ``sb3-dpg zoo`` runs (any other rl_zoo3.cli script name is passed on too).
+#: The rl_zoo3 scripts ``sb3-dpg zoo`` runs (``rl_zoo3.cli``'s).
 ZOO_SCRIPTS = ("train", "enjoy", "plot_train", "all_plots", "plot_from_file")
 
 
@@ -223,6 +223,8 @@ def _report(result: SweepResult, args: argparse.Namespace) -> int:
         print(f"{len(result.skipped)} finished run(s) skipped (resumed); --force reruns them")
     if result.not_retried:
         print(f"{len(result.not_retried)} failed run(s) left alone; --retry-failed reruns them")
+    if result.not_started:
+        print(f"{len(result.not_started)} run(s) never started, left alone by --retry-failed; run without it to start them")
     if result.results_path.is_file():
         _plot_and_summarise(result.results_path, result.out_dir / LEARNING_CURVE_PNG, args)
     return 1 if report_failures(result) else 0
@@ -398,10 +400,12 @@ def _tune(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     except (KeyError, ValueError) as error:
         parser.error(str(error.args[0] if error.args else error))
     complete = study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))
-    print(f"Study {study.study_name!r}: {len(complete)} complete trials of {len(study.trials)}")
+    failed = study.get_trials(deepcopy=False, states=(TrialState.FAIL,))
+    failures = f"; {len(failed)} failed (Optuna's warnings above give the errors)" if failed else ""
+    print(f"Study {study.study_name!r}: {len(complete)} complete trials of {len(study.trials)}{failures}")
     if complete:
         print(f"Best score {study.best_value:.4f} with {tuning.convert_params(study.best_params)}")
-    return 0
+    return 1 if failed and not complete else 0
 
 
 def _zoo(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
@@ -577,7 +581,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Register the sb3-dpg algorithms in rl_zoo3 and run its SCRIPT with the ARGUMENTS unchanged, "
         "e.g. sb3-dpg zoo train --algo andpg --env GridWorldMDP-v0 -f logs (sb3_dpg.experiments.rl_zoo3_plugin).",
     )
-    zoo.add_argument("script", metavar="SCRIPT", help=f"an rl_zoo3 script: {', '.join(ZOO_SCRIPTS)}")
+    zoo.add_argument("script", metavar="SCRIPT", choices=ZOO_SCRIPTS, help=f"an rl_zoo3 script: {', '.join(ZOO_SCRIPTS)}")
     zoo.add_argument("arguments", metavar="ARGUMENTS", nargs=argparse.REMAINDER, help="rl_zoo3's own arguments")
     zoo.set_defaults(handler=_zoo, subparser=zoo)
     return parser

@@ -23,8 +23,8 @@ the thesis's environments, so ``--gym-packages`` is not needed either::
     # watch or evaluate a trained agent
     sb3-dpg zoo enjoy --algo andpg --env GridWorldMDP-v0 -f logs --no-render
 
-Any other rl_zoo3 script name (``plot_train``, ``all_plots``, ``plot_from_file``) is passed to
-``rl_zoo3.cli`` after registration.
+rl_zoo3's plot scripts (``plot_train``, ``all_plots``, ``plot_from_file``) are passed to
+``rl_zoo3.cli`` after registration; they need ``seaborn``, which rl_zoo3 does not install.
 """
 
 from __future__ import annotations
@@ -38,6 +38,7 @@ from pathlib import Path
 from typing import Any
 
 from sb3_dpg import ALGORITHMS
+from sb3_dpg.experiments.cli import ZOO_SCRIPTS
 from sb3_dpg.experiments.tuning import convert_params, make_rl_zoo3_sampler
 from sb3_dpg.experiments.zoo import config_file
 
@@ -120,6 +121,8 @@ def main(argv: Sequence[str] | None = None) -> None:
         print(__doc__)
         return
     script, arguments = argv[0], argv[1:]
+    if script not in ZOO_SCRIPTS:
+        raise SystemExit(f"Unknown rl_zoo3 script {script!r}: choose one of {', '.join(ZOO_SCRIPTS)}")
     register_algorithms()
     algorithm = _option_value(arguments, (_ALGO_FLAG,))
     with contextlib.ExitStack() as stack:
@@ -136,7 +139,13 @@ def main(argv: Sequence[str] | None = None) -> None:
             elif script == "enjoy":
                 import_enjoy()()
             else:
-                from rl_zoo3.cli import main as rl_zoo3_main
+                try:
+                    from rl_zoo3.cli import main as rl_zoo3_main
+                except ModuleNotFoundError as error:
+                    if error.name != "seaborn":
+                        raise
+                    message = f"rl_zoo3's {script} needs seaborn, which rl_zoo3 does not install: pip install seaborn"
+                    raise SystemExit(message) from error
 
                 sys.argv = ["rl_zoo3", script, *arguments]
                 rl_zoo3_main()

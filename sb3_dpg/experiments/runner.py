@@ -22,7 +22,7 @@ from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.vec_env import DummyVecEnv
 
 from sb3_dpg import ALGORITHMS, __version__
-from sb3_dpg.common.base_class import LinearPolicyGradient
+from sb3_dpg.common.base_class import LinearPolicyGradient, check_argument_names
 from sb3_dpg.common.callbacks import GreedyEvalCallback
 from sb3_dpg.common.planning import PROTOCOLS
 from sb3_dpg.experiments.configurations import FIGURE_4_22
@@ -125,10 +125,11 @@ class RunSpec:
     label: str | None = None
 
     def __post_init__(self) -> None:
-        resolve_algorithm(self.algorithm)
+        algorithm, _ = resolve_algorithm(self.algorithm)
         reserved = [key for key in _RESERVED_PARAMS if key in self.params]
         if reserved:
             raise ValueError(f"params may not set {reserved}: a RunSpec sets the env and the seed itself")
+        check_argument_names(ALGORITHMS[algorithm], self.params, f"The params of {self.algorithm}", also=EVAL_PARAMS)
         if not (isinstance(self.total_timesteps, (int, np.integer)) and self.total_timesteps >= 1):
             raise ValueError(f"total_timesteps must be an integer >= 1, got {self.total_timesteps!r}")
         if not (isinstance(self.n_envs, (int, np.integer)) and self.n_envs >= 1):

@@ -260,6 +260,8 @@ class SweepResult:
     :param skipped: run ids already finished before (resumed)
     :param failed: run ids that raised in this call (tracebacks under ``failures/``)
     :param not_retried: run ids that had failed before and were left alone (``retry_failed`` reruns them)
+    :param not_started: run ids that ``retry_failed`` left alone because they had neither finished nor
+        failed (a call without ``retry_failed`` runs them)
     :param outcomes: the outcomes of this call, in completion order
     """
 
@@ -268,6 +270,7 @@ class SweepResult:
     skipped: list[str] = dataclasses.field(default_factory=list)
     failed: list[str] = dataclasses.field(default_factory=list)
     not_retried: list[str] = dataclasses.field(default_factory=list)
+    not_started: list[str] = dataclasses.field(default_factory=list)
     outcomes: list[RunOutcome] = dataclasses.field(default_factory=list)
 
     @property
@@ -388,7 +391,8 @@ def run_sweep(
     :param scheduler: for ``"dask"``: a scheduler address or a ``Client``; default a ``LocalCluster``
         of ``n_workers`` processes
     :param resume: skip runs whose CSV exists; ``False`` reruns everything
-    :param retry_failed: run only the specs that failed before
+    :param retry_failed: run only the specs that failed before (those never run are listed in
+        :attr:`SweepResult.not_started`)
     :param save_models: save each model under ``models/``
     :param save_monitor: write each run's Monitor CSV under ``monitor/``
     :param progress_bar: show each run's progress bar
@@ -413,6 +417,8 @@ def run_sweep(
                 pending.append(spec)
             elif finished:
                 result.skipped.append(spec.run_id)
+            else:
+                result.not_started.append(spec.run_id)
         elif resume and finished:
             result.skipped.append(spec.run_id)
         elif resume and failed:

@@ -38,7 +38,7 @@ from optuna.study import MaxTrialsCallback
 from optuna.trial import TrialState
 from stable_baselines3.common.callbacks import BaseCallback
 
-from sb3_dpg.common.base_class import LinearPolicyGradient
+from sb3_dpg.common.base_class import LinearPolicyGradient, NonFiniteDataError
 from sb3_dpg.common.callbacks import GreedyEvalCallback
 from sb3_dpg.common.exploration import EXPLORATION_RULES
 from sb3_dpg.common.step_rules import STEP_RULE_SEARCH_SPACES
@@ -58,6 +58,10 @@ MODEL_PARAMS = (
 #: The study's user attribute naming what it tunes: algorithm, env id and step rule.
 STUDY_TARGET_ATTR = "sb3_dpg_target"
 
+#: Errors that fail one trial (Optuna records it as failed, with the traceback in its warning) and let
+#: the study go on: a sampled configuration the constructor rejects, or data that turned non-finite.
+TRIAL_ERRORS: tuple[type[Exception], ...] = (ValueError, NonFiniteDataError)
+
 #: States counted against ``max_total_trials``: running ones too, so workers do not overshoot (as in rl-zoo).
 COUNTED_STATES = (TrialState.COMPLETE, TrialState.PRUNED, TrialState.RUNNING)
 
@@ -65,6 +69,18 @@ COUNTED_STATES = (TrialState.COMPLETE, TrialState.PRUNED, TrialState.RUNNING)
 # --------------------------------------------------------------------------------------------
 # Search space
 # --------------------------------------------------------------------------------------------
+
+
+def check_step_rule(step_rule: str) -> None:
+    """
+    :param step_rule: a step rule to tune
+    :raises ValueError: if it has no registered search space, naming those that do
+    """
+    if step_rule not in STEP_RULE_SEARCH_SPACES:
+        raise ValueError(
+            f"No search space for step_rule {step_rule!r}; choose one of {sorted(STEP_RULE_SEARCH_SPACES)} "
+            "or register the rule with register_step_rule(name, search_space=...)"
+        )
 
 
 def sample_step_rule_params(trial: optuna.Trial, step_rule: str) -> dict[str, Any]:
@@ -77,11 +93,7 @@ def sample_step_rule_params(trial: optuna.Trial, step_rule: str) -> dict[str, An
     :return: flat trial parameters (``step_rule`` included, as a one-choice categorical, so
         ``trial.params`` holds everything :func:`convert_params` needs)
     """
-    if step_rule not in STEP_RULE_SEARCH_SPACES:
-        raise ValueError(
-            f"No search space for step_rule {step_rule!r}; choose one of {sorted(STEP_RULE_SEARCH_SPACES)} "
-            "or register the rule with register_step_rule(name, search_space=...)"
-        )
+    check_step_rule(step_rule)
     params: dict[str, Any] = {"step_rule": trial.suggest_categorical("step_rule", [step_rule])}
     for name, space in STEP_RULE_SEARCH_SPACES[step_rule].items():
         if isinstance(space, list):
@@ -385,8 +397,7 @@ def run_study(
     worker_id = default_worker_id() if worker_id is None else worker_id
     # A mistyped env, zoo key or step rule fails here, before the study records its target.
     load_config(algorithm, env_id, **(hyperparams_overrides or {}))
-    if step_rule not in STEP_RULE_SEARCH_SPACES:
-        raise ValueError(f"No search space for step_rule {step_rule!r}; choose one of {sorted(STEP_RULE_SEARCH_SPACES)}")
+    check_step_rule(step_rule)
     study = optuna.create_study(
         study_name=study_name,
         storage=make_storage(storage),
@@ -406,7 +417,8 @@ def run_study(
         if len(study.get_trials(deepcopy=False, states=COUNTED_STATES)) >= max_total_trials:
             return study
         callbacks.append(MaxTrialsCallback(max_total_trials, states=COUNTED_STATES))
-    study.optimize(worker_objective, n_trials=n_trials, callbacks=callbacks, gc_after_trial=True)
+    # A sampled configuration the model rejects, or one that diverges, fails its trial, not the study.
+    study.optimize(worker_objective, n_trials=n_trials, callbacks=callbacks, gc_after_trial=True, catch=TRIAL_ERRORS)
     return study
 
 

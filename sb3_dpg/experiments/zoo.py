@@ -28,6 +28,7 @@ import copy
 import dataclasses
 import importlib
 import os
+import re
 from importlib import resources
 from typing import TYPE_CHECKING, Any
 
@@ -37,7 +38,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.env_util import make_vec_env
 
 from sb3_dpg import ALGORITHMS
-from sb3_dpg.common.base_class import LinearPolicyGradient
+from sb3_dpg.common.base_class import LinearPolicyGradient, check_argument_names
 
 if TYPE_CHECKING:
     from importlib.resources.abc import Traversable
@@ -273,6 +274,13 @@ def hyperparams_to_config(algorithm: str, env_id: str, hyperparams: dict[str, An
     n_envs = int(hyperparams.pop("n_envs", 1))
     env_kwargs = hyperparams.pop("env_kwargs", None) or {}
     callbacks = parse_callbacks(hyperparams.pop("callback", None))
+    looks_keyed_by_env = [key for key in hyperparams if isinstance(key, str) and re.search(r"-v\d+$", key)]
+    if looks_keyed_by_env:
+        raise ValueError(
+            f"The keys {looks_keyed_by_env} look like env ids, which no registered env has: a file keyed by env "
+            f"ids needs an entry for {env_id!r} (or a 'default' one)"
+        )
+    check_argument_names(algorithm_class(algorithm), hyperparams, f"The hyperparameters for {env_id}")
     if "policy_kwargs" in hyperparams:
         hyperparams["policy_kwargs"] = parse_policy_kwargs(hyperparams["policy_kwargs"])
     budget = None if n_timesteps is None else int(float(n_timesteps))

@@ -138,32 +138,11 @@ class ASPG(SPG):
         )
 
 
-class ANSPG(SPG):
-    """Adaptive natural SPG: ``(c/√t) w/(gᵀw)``. See :class:`SPG` for the parameters."""
+class ANSPG(ASPG):
+    """
+    Adaptive natural SPG: ``(c/√t) w/(gᵀw)``: :class:`ASPG`'s step rule in the natural direction.
+    See :class:`SPG` for the parameters.
+    """
 
-    default_step_rule: ClassVar[str] = "adaptive"
-    thesis_settings: ClassVar[dict[str, Any]] = {"step_rule": "adaptive", **THESIS_CRITIC}
-
-    def __init__(
-        self,
-        policy: Any = "LinearPolicy",
-        env: Any = None,
-        step_rule: Any = default_step_rule,
-        direction: str = "natural",
-        critic_window: int = 1,
-        critic_forgetting: float = 0.9,
-        critic_reward_centering: bool = False,
-        critic_gamma_start: float | None = None,
-        **kwargs: Any,
-    ) -> None:
-        super().__init__(
-            policy,
-            env,
-            step_rule=step_rule,
-            direction=direction,
-            critic_window=critic_window,
-            critic_forgetting=critic_forgetting,
-            critic_reward_centering=critic_reward_centering,
-            critic_gamma_start=critic_gamma_start,
-            **kwargs,
-        )
+    def __init__(self, policy: Any = "LinearPolicy", env: Any = None, direction: str = "natural", **kwargs: Any) -> None:
+        super().__init__(policy, env, direction=direction, **kwargs)
