@@ -138,6 +138,8 @@ def test_the_behaviour_actions_of_a_trial_carry_the_uniform_noise() -> None:
     batch = model._trial_buffer.batch(model.policy.value_features)
     offsets = batch.actions - batch.behaviour_mean
     assert offsets.min() >= 0.0 and offsets.max() < 0.3
+    # Noise there is, spread over [0, 0.3): the mean of 20 draws is 0.15 within 3 standard errors.
+    assert offsets.max() > 0.2 and offsets.mean() == pytest.approx(0.15, abs=0.06)
 
 
 def test_width_zero_features_vanish() -> None:
@@ -289,6 +291,11 @@ def test_save_and_load_keep_the_procedure(tmp_path) -> None:
     evaluation = AsPublishedEvalCallback()
     loaded.learn(20, callback=evaluation, reset_num_timesteps=False)
     assert [entry["trial"] for entry in evaluation.history] == [3]  # trial 0 was reported before the save
+    # A procedure other than the constructor's default is restored from the file, not rebuilt.
+    uniform = AsPublishedDPG(TOY, procedure=Procedure(noise="uniform"), seed=0).learn(20)
+    uniform.save(tmp_path / "uniform")
+    restored = AsPublishedDPG.load(tmp_path / "uniform", env=gym.make(TOY))
+    assert restored.procedure == Procedure(noise="uniform") != AsPublishedDPG(TOY).procedure
 
 
 def test_claim_verdicts_follow_the_intervals() -> None:

@@ -98,7 +98,8 @@ def test_lqr_gain_error_is_computed(quick_run: tuple[Path, dict]) -> None:
         assert run["gain_error"] == pytest.approx(expected)
     with (out / "control_results" / "summary.csv").open() as file:
         summary = {(row["task"], row["algo"]): row for row in csv.DictReader(file)}
-    assert float(summary[("LQR1D-v0", "NDPG")]["gain_error_mean"]) >= 0
+    ndpg_errors = [run["gain_error"] for run in lqr if run["algo"] == "NDPG"]
+    assert float(summary[("LQR1D-v0", "NDPG")]["gain_error_mean"]) == pytest.approx(sum(ndpg_errors) / len(ndpg_errors))
     assert summary[("ToyMDPLargeReward-v0", "ARS")]["gain_error_mean"] == ""
     assert summary[("LQR1D-v0", "ARS")]["seeds"] == "2"
 

@@ -97,7 +97,8 @@ def test_without_a_time_limit_the_trial_length_is_the_horizon() -> None:
 
 
 def test_the_correlation_is_logged_and_saved(tmp_path) -> None:
-    model = NDPG("ToyMDP-v0", behaviour_std="anneal", seed=0, log_interval=1)
+    # A correlation time other than the default, so that a loaded rule rebuilt from defaults would show.
+    model = NDPG("ToyMDP-v0", behaviour_std="anneal", behaviour_std_kwargs={"correlation_time": 0.2}, seed=0, log_interval=1)
     model.set_logger(configure(str(tmp_path), ["csv"]))
     record = RecordCorrelation()
     model.learn(100, callback=record)
@@ -109,7 +110,8 @@ def test_the_correlation_is_logged_and_saved(tmp_path) -> None:
     model.save(tmp_path / "model")
     loaded = NDPG.load(tmp_path / "model")
     assert loaded.exploration.correlation == model.exploration.correlation
-    assert loaded.exploration.correlation_time == 0.05 and loaded.exploration.anneal_correlation
+    assert loaded.exploration.correlation_time == 0.2 and loaded.exploration.anneal_correlation
+    assert loaded.exploration.t == model.exploration.t == 5 and loaded.exploration.total_trials == 5
 
 
 def test_an_annealed_rule_pickled_before_anneal_correlation_existed_keeps_its_correlation_time() -> None:

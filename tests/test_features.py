@@ -163,7 +163,9 @@ def test_make_feature_map_random_placement_uses_given_generator() -> None:
     space = box([0.0, 0.0], [1.0, 1.0])
     first = make_feature_map("rbf", space, np.random.default_rng(3), placement="random", n_centres=9)
     second = make_feature_map("rbf", space, np.random.default_rng(3), placement="random", n_centres=9)
+    other = make_feature_map("rbf", space, np.random.default_rng(4), placement="random", n_centres=9)
     np.testing.assert_array_equal(first.centres, second.centres)
+    assert first.n_features == 9 and not np.allclose(first.centres, other.centres)
 
 
 def test_make_feature_map_errors() -> None:

@@ -196,7 +196,7 @@ def test_the_way_out_for_an_unbounded_observation_works(policy_kwargs: dict) -> 
     env = SpaceEnv(spaces.Box(-np.inf, np.inf, (2,), np.float32), BOX)
     model = DPG(env, policy_kwargs=policy_kwargs, n_steps=5, seed=0)
     model.learn(10)
-    assert np.all(np.isfinite(model.policy.theta))
+    assert model.n_trials == 2 and model.num_timesteps == 10 and np.all(np.isfinite(model.policy.theta))
 
 
 # --------------------------------------------------------------------------------------------

@@ -140,12 +140,22 @@ def test_log_interval_sets_dump_frequency(tmp_path: Path) -> None:
 
 
 @pytest.mark.filterwarnings("ignore:rich is experimental")  # tqdm's note about its rich front end
-def test_progress_bar() -> None:
+def test_progress_bar(monkeypatch: pytest.MonkeyPatch) -> None:
     pytest.importorskip("tqdm", reason="progress_bar=True needs tqdm")
     pytest.importorskip("rich", reason="progress_bar=True needs rich")
+    from stable_baselines3.common.callbacks import ProgressBarCallback
+
+    seen: list[int] = []
+    on_step = ProgressBarCallback._on_step
+
+    def spy(self: ProgressBarCallback) -> bool:
+        seen.append(self.num_timesteps)
+        return on_step(self)
+
+    monkeypatch.setattr(ProgressBarCallback, "_on_step", spy)
     model = NDPG(TOY, seed=0)
     model.learn(2 * HORIZON, progress_bar=True)
-    assert model.num_timesteps == 2 * HORIZON
+    assert model.num_timesteps == 2 * HORIZON and seen == list(range(1, 2 * HORIZON + 1))  # SB3's bar, every step
 
 
 def test_tensorboard_log_creates_run_folder(tmp_path: Path) -> None:
@@ -347,7 +357,8 @@ def test_sb3_evaluate_policy_agrees_with_greedy_evaluation() -> None:
     standard_error = math.sqrt(np.var(rewards) / 100 + np.var(rewards) / 200)
     assert np.mean(rewards) == pytest.approx(greedy["mean_reward"], abs=4 * standard_error + 1e-9)
     mean_reward, std_reward = evaluate_policy(model, Monitor(gym.make(TOY)), n_eval_episodes=3)
-    assert math.isfinite(mean_reward) and std_reward >= 0.0
+    # A Monitor-wrapped env without a VecEnv works too: 3 episodes of the same policy, within 4 standard errors.
+    assert std_reward > 0.0 and mean_reward == pytest.approx(np.mean(rewards), abs=4 * np.std(rewards) / math.sqrt(3))
 
 
 def test_models_built_from_one_exploration_or_feature_map_do_not_share_state() -> None:

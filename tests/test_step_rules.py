@@ -473,7 +473,6 @@ def test_step_rule_state_survives_save_and_load(tmp_path, algorithm: type, rule:
     loaded.learn(100, reset_num_timesteps=False)
     assert loaded.step_rule.t == model.step_rule.t == 10
     np.testing.assert_array_equal(loaded.policy.theta, model.policy.theta)
-    assert np.array_equal(loaded.policy.theta, model.policy.theta)
 
     # The comparison is sensitive to that state: forgetting it changes the trajectory.
     forgetful: LinearPolicyGradient = algorithm.load(path, env=env_copies[1], force_reset=False)
