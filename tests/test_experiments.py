@@ -61,8 +61,8 @@ def tiny_spec(**overrides) -> RunSpec:
 
 
 def test_run_id_is_a_stable_hash_of_the_content():
-    spec = tiny_spec(params={"n_eval_episodes": 2, "step_rule_kwargs": {"a": 2, "b": 50}})
-    same = tiny_spec(params={"step_rule_kwargs": {"b": 50, "a": 2}, "n_eval_episodes": 2}, label="a label")
+    spec = tiny_spec(params={"n_eval_episodes": 2, "step_rule_kwargs": {"radius": 0.2, "decay_trials": 50}})
+    same = tiny_spec(params={"step_rule_kwargs": {"decay_trials": 50, "radius": 0.2}, "n_eval_episodes": 2}, label="a label")
     assert spec.run_id == same.run_id  # key order and the label do not matter
     assert spec.run_id != tiny_spec(seed=1).run_id
     assert spec.run_id != tiny_spec(algorithm="DPG").run_id
@@ -85,6 +85,10 @@ def test_run_spec_rejects_bad_input():
     with pytest.raises(ValueError, match=r"\['policy_std'\] is not an argument of DPG"):
         tiny_spec(algorithm="DPG", params={"policy_std": 0.3})
     assert tiny_spec(algorithm="SPG", params={"policy_std": 0.3, "n_eval_episodes": 2}).params["policy_std"] == 0.3
+    # So does a step-rule keyword the rule does not take; a Figure 4-22 label's own rule counts.
+    with pytest.raises(ValueError, match=r"do not fit step_rule='trust_region'.*'a'"):
+        tiny_spec(algorithm="DPG", params={"step_rule_kwargs": {"a": 2.0}})
+    assert tiny_spec(algorithm="DPG momentum", params={"step_rule_kwargs": {"b": 10.0}}).params["step_rule_kwargs"]
 
 
 def test_resolve_algorithm_accepts_classes_and_figure_labels():
@@ -176,9 +180,10 @@ def test_grid_points_do_not_share_a_dict_value():
 
 
 def test_grid_specs_label_what_varies():
-    specs = grid_specs("DPG", "ToyMDP-v0", {"step_rule_kwargs.b": [10, 50]}, seeds=3, params={"step_rule_kwargs": {"a": 2}})
+    params = {"step_rule": "decay", "step_rule_kwargs": {"a": 2}}
+    specs = grid_specs("DPG", "ToyMDP-v0", {"step_rule_kwargs.b": [10, 50]}, seeds=3, params=params)
     assert len(specs) == 6 and [spec.seed for spec in specs] == [0, 1, 2, 0, 1, 2]
-    assert specs[0].params == {"step_rule_kwargs": {"a": 2, "b": 10}}
+    assert specs[0].params == {"step_rule": "decay", "step_rule_kwargs": {"a": 2, "b": 10}}
     assert specs[0].config == "step_rule_kwargs.b=10"
     assert specs[0].total_timesteps == 4000  # the thesis budget
     several = grid_specs(["DPG", "NDPG"], "ToyMDP-v0", seeds=1, total_timesteps=100)

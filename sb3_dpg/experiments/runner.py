@@ -25,6 +25,7 @@ from sb3_dpg import ALGORITHMS, __version__
 from sb3_dpg.common.base_class import LinearPolicyGradient, check_argument_names
 from sb3_dpg.common.callbacks import GreedyEvalCallback
 from sb3_dpg.common.planning import PROTOCOLS
+from sb3_dpg.common.step_rules import make_step_rule
 from sb3_dpg.experiments.configurations import FIGURE_4_22
 from sb3_dpg.experiments.results import MODELS_DIR, MONITOR_DIR, flatten_params
 
@@ -125,11 +126,20 @@ class RunSpec:
     label: str | None = None
 
     def __post_init__(self) -> None:
-        algorithm, _ = resolve_algorithm(self.algorithm)
+        algorithm, resolved = resolve_algorithm(self.algorithm)
         reserved = [key for key in _RESERVED_PARAMS if key in self.params]
         if reserved:
             raise ValueError(f"params may not set {reserved}: a RunSpec sets the env and the seed itself")
-        check_argument_names(ALGORITHMS[algorithm], self.params, f"The params of {self.algorithm}", also=EVAL_PARAMS)
+        cls = ALGORITHMS[algorithm]
+        check_argument_names(cls, self.params, f"The params of {self.algorithm}", also=EVAL_PARAMS)
+        settings = merge_params(resolved, self.params)
+        if settings.get("step_rule_kwargs"):
+            # The rule is built here once, so that a keyword it does not take fails now, not in every run.
+            rule = settings.get("step_rule", cls.default_step_rule)
+            try:
+                make_step_rule(rule, **settings["step_rule_kwargs"])
+            except TypeError as error:
+                raise ValueError(f"The step_rule_kwargs of {self.algorithm} do not fit step_rule={rule!r}: {error}") from None
         if not (isinstance(self.total_timesteps, (int, np.integer)) and self.total_timesteps >= 1):
             raise ValueError(f"total_timesteps must be an integer >= 1, got {self.total_timesteps!r}")
         if not (isinstance(self.n_envs, (int, np.integer)) and self.n_envs >= 1):
