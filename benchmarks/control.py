@@ -19,10 +19,15 @@ Protocol:
   installed ``rl_zoo3/hyperparams/<algo>.yml`` (an entry for another version of the same env,
   e.g. ``Swimmer-v4`` for ``Swimmer-v5``, counts); where rl-zoo lists the env under no version
   they get rl-zoo's own ``default`` entry, the one rl-zoo itself falls back to (the algorithm's
-  defaults plus, for TD3, Gaussian action noise 0.1 and, for ARS, a linear policy). The report
+  defaults plus, for TD3, Gaussian action noise 0.1; for ARS a linear policy with ``n_delta=2``,
+  ``n_top=2``, ``delta_std=0.02``). The report
   names the source of every setting. rl-zoo's ``n_timesteps`` is replaced by the task's budget.
 - **Budgets** are the same number of env steps for every algorithm of a task (``--budget-scale``
-  scales them all).
+  scales them all). ARS updates in whole rounds of ``2 · n_delta`` episodes and may take more steps
+  than the budget; the report gives the steps each algorithm took.
+- **Not held out**: the shared defaults of sb3-dpg were chosen with evidence from some of these
+  tasks (``scripts/check_learning_rule.py``); the report says which. ``benchmarks/held_out.py`` runs
+  tasks outside the benchmark.
 - **Returns** are undiscounted episode returns of the deterministic policy, from SB3's
   ``evaluate_policy`` on a separate, separately seeded env: 20 episodes at the end (the final
   return), fewer every ``budget / 10`` steps for the learning curve. A rescaled task's returns are
@@ -36,7 +41,7 @@ Protocol:
   least-squares gain of the policy's actions on 1000 start states otherwise (``fitted_gain``).
 - **Aggregates**: mean over seeds ± the half-width of a 95% Student-t interval
   (``t_{0.975, n-1} · s / √n``), which, unlike a percentile bootstrap, does not shrink below the
-  sampling error for the few (5) seeds used here.
+  sampling error for the few seeds used here (5 by default; the committed report has 3).
 
 Every run is written to ``control_results/runs/<task>/<algo>/seed<k>-<config>.json`` as it ends;
 ``<config>`` is a digest of the run's settings (task, budget, evaluation, hyperparameters and, for
@@ -192,6 +197,15 @@ ALGORITHM_GROUPS: dict[str, tuple[str, ...]] = {
 
 #: Seeds of the full run.
 DEFAULT_SEEDS = 5
+#: The tasks of this benchmark that the evidence for sb3-dpg's shared defaults came from (the parts of
+#: ``scripts/check_learning_rule.py``): stated in the report, since these tasks are not held out for them.
+CHOSEN_ON = (
+    "the critic's first discount on LQR2D-v0 (part 1); the trust region's averaging on ToyMDP-v0 and the LQRs "
+    "(parts 2, 3); Kesten's rule and the radius decay on Pendulum-v1 (part 4); the adaptive exploration on "
+    "Swimmer-v5, MountainCarContinuous-v0 and InvertedPendulum-v5 (part 5); the critic's actions, instruments and "
+    "baseline on LQR4D-v0, InvertedPendulum-v5, Swimmer-v5, MountainCarContinuous-v0, Pendulum-v1 and the 1-D and "
+    "2-D LQRs (parts 6-8)"
+)
 #: Learning-curve points after the one at step 0.
 CURVE_POINTS = 10
 #: Episodes of the final evaluation.
@@ -938,6 +952,11 @@ def report(
         f"- LQR: gain error `‖K − K*‖_F / ‖K*‖_F` against the Riccati gain at γ = {LQR_GAMMA}; *exact* for sb3-dpg on "
         f"bias-free linear features, *fitted* (least squares on {GAIN_FIT_STATES} start states) otherwise. The "
         "reference returns are exact expectations over the task's horizon without the action box.",
+        "- Steps: the env steps each algorithm took, mean over seeds. ARS updates in whole rounds of `2 · n_delta` "
+        "episodes, so it can take more than the budget (one round of HalfCheetah's is 64,000 steps).",
+        "- Not held out: sb3-dpg's shared defaults were chosen with evidence from some of these tasks "
+        f"(`python scripts/check_learning_rule.py`): {CHOSEN_ON}. `benchmarks/held_out.py` runs NDPG on MuJoCo tasks "
+        "outside the benchmark.",
     ]
     if meta.get("skipped_tasks"):
         skipped = ", ".join(meta["skipped_tasks"])
@@ -968,14 +987,16 @@ def report(
                 "",
             ]
         gain_column = "gain error | " if lqr else ""
-        header = f"| algorithm | seeds | final return | {gain_column}wall s | CPU s | hyperparameters |"
-        lines += [header, "|---|---:|---:|" + ("---:|" if lqr else "") + "---:|---:|---|"]
+        header = f"| algorithm | seeds | final return | {gain_column}steps | wall s | CPU s | hyperparameters |"
+        lines += [header, "|---|---:|---:|" + ("---:|" if lqr else "") + "---:|---:|---:|---|"]
         for algo in algos:
             if algo not in rows:
                 continue
             row = rows[algo]
             gain = f"{_format(row['gain_error_mean'], row['gain_error_ci95'], 3)} ({row['gain_kind']}) | " if lqr else ""
-            first = records_by_run[(env_id, algo)][0]
+            runs = records_by_run[(env_id, algo)]
+            first = runs[0]
+            steps = sum(run["timesteps"] for run in runs) / len(runs)
             source = row["hyperparameter_source"]
             if row["family"] != "sb3-dpg":
                 settings = f"{source}: {_hyperparameter_text(first)}"
@@ -983,14 +1004,47 @@ def report(
                 settings = "defaults" if algo not in FIXED_STD_VARIANTS else "defaults, `behaviour_std` fixed"
             lines.append(
                 f"| {algo} | {row['seeds']} | {_format(row['final_return_mean'], row['final_return_ci95'])} | {gain}"
-                f"{row['wall_s_mean']:.1f} | {row['cpu_s_mean']:.1f} | {settings} |"
+                f"{steps:,.0f} | {row['wall_s_mean']:.1f} | {row['cpu_s_mean']:.1f} | {settings} |"
             )
         lines += ["", f"![{env_id}](figures/{figure_name(env_id)})"]
-    lines += exploration_check(summary, tasks)
+    lines += exploration_check(summary, records, tasks)
+    lines += missing_runs(meta.get("missing", []), algos)
     return "\n".join(lines) + "\n"
 
 
-def exploration_check(summary: list[dict[str, Any]], tasks: Sequence[str]) -> list[str]:
+def missing_runs(missing: Sequence[tuple[str, str, int]], reported: Sequence[str]) -> list[str]:
+    """
+    :param missing: ``(task, algorithm, seed)`` of the planned runs that have no stored result
+    :param reported: the algorithms with stored runs (the others are named once, not listed per task)
+    :return: the markdown lines that list the missing runs of the reported algorithms per task and
+        name the algorithms with none (nothing if nothing is missing)
+    """
+    never = sorted({algo for _, algo, _ in missing if algo not in reported}, key=ALGORITHM_NAMES.index)
+    missing = [run for run in missing if run[1] in reported]
+    if not missing and not never:
+        return []
+    by_run: dict[tuple[str, str], list[int]] = {}
+    for task, algo, seed in missing:
+        by_run.setdefault((task, algo), []).append(seed)
+    lines = [
+        "",
+        "## Planned runs without a stored result",
+        "",
+        "The tables above have only the stored runs. "
+        + (f"Not run on any task: {', '.join(never)}. " if never else "")
+        + f"{len(missing)} runs of the algorithms above are not in `control_results/` (never run, or run with other "
+        "settings); `python benchmarks/control.py --tasks T --algos A` runs them.",
+        "",
+        "| task | algorithms (seeds missing) |",
+        "|---|---|",
+    ]
+    for task in dict.fromkeys(task for task, _ in by_run):
+        runs = [f"{algo} ({', '.join(map(str, seeds))})" for (other, algo), seeds in by_run.items() if other == task]
+        lines.append(f"| {task} | {'; '.join(runs)} |")
+    return lines
+
+
+def exploration_check(summary: list[dict[str, Any]], records: list[dict[str, Any]], tasks: Sequence[str]) -> list[str]:
     """
     :return: the markdown lines of the table comparing NDPG's default exploration with the best of the
         fixed σ_β of :data:`FIXED_STD_VARIANTS`, per task (the higher return; on LQRs the smaller gain error)
@@ -1005,9 +1059,10 @@ def exploration_check(summary: list[dict[str, Any]], tasks: Sequence[str]) -> li
         "white noise) against the best of "
         f"{', '.join(FIXED_STD_VARIANTS)} (white noise), each task with its own best: mean ± 95% CI over seeds; "
         "on the LQRs the gain error (lower is better), elsewhere the final return. The last columns test whether "
-        "the default is worse than that best (Welch's t-test, one-sided, from the means and CIs over seeds): "
-        "*worse* or *better* where p < 0.05, else *within noise*. The best of three is picked after the fact, "
-        "which favours the fixed σ.",
+        "the default is worse than that best: a one-sided t-test on the per-seed differences, paired by seed (a "
+        "seed gives every variant the same envs and start): *worse* or *better* where p < 0.05, else *within "
+        "noise*; *identical* where every seed gives the same value. The best of three is picked after the fact, "
+        "which favours the fixed σ, and the tasks' tests are not corrected for their number.",
         "",
         "| task | default | best fixed σ | that fixed σ | default − best | p (default worse) | verdict |",
         "|---|---:|---:|---|---:|---:|---|",
@@ -1020,8 +1075,12 @@ def exploration_check(summary: list[dict[str, Any]], tasks: Sequence[str]) -> li
         key = "gain_error" if TASKS[env_id].group == "lqr" else "final_return"
         sign = -1.0 if key == "gain_error" else 1.0
         best = max(fixed, key=lambda row: sign * row[f"{key}_mean"])
-        p_worse = welch_p_less(default, best, key, sign)
-        verdict = "—" if math.isnan(p_worse) else "worse" if p_worse < 0.05 else "better" if p_worse > 0.95 else "within noise"
+        by_seed = {(record["algo"], record["seed"]): record for record in records if record["task"] == env_id}
+        seeds = sorted(seed for algo, seed in by_seed if algo == "NDPG" and (best["algo"], seed) in by_seed)
+        record_key = "gain_error" if key == "gain_error" else "final_return_mean"
+        differences = [sign * (by_seed[("NDPG", s)][record_key] - by_seed[(best["algo"], s)][record_key]) for s in seeds]
+        p_worse = paired_p_less(differences)
+        verdict = _verdict(differences, p_worse)
         lines.append(
             f"| {env_id} | {_format(default[f'{key}_mean'], default[f'{key}_ci95'], 3)} | "
             f"{_format(best[f'{key}_mean'], best[f'{key}_ci95'], 3)} | {best['algo']} | "
@@ -1030,26 +1089,25 @@ def exploration_check(summary: list[dict[str, Any]], tasks: Sequence[str]) -> li
     return lines if len(lines) > 7 else []
 
 
-def welch_p_less(row: dict[str, Any], other: dict[str, Any], key: str, sign: float = 1.0) -> float:
+def _verdict(differences: Sequence[float], p_worse: float) -> str:
+    if differences and not any(differences):
+        return "identical"
+    if math.isnan(p_worse):
+        return "—"
+    return "worse" if p_worse < 0.05 else "better" if p_worse > 0.95 else "within noise"
+
+
+def paired_p_less(differences: Sequence[float]) -> float:
     """
-    :param row: a summary row (mean, 95% CI and number of seeds of ``key``)
-    :param other: another
-    :param key: ``"final_return"`` or ``"gain_error"``
-    :param sign: +1 if higher is better, -1 if lower is
-    :return: the one-sided p-value of Welch's t-test that ``row`` is worse than ``other``
-        (``scipy.stats.ttest_ind_from_stats``, with each standard deviation recovered from the CI
-        half-width, ``t_{0.975, n-1} s / √n``); NaN with fewer than 2 seeds
+    :param differences: per seed, how much better one variant did than another (the same seed's runs)
+    :return: the one-sided p-value of the paired t-test that the mean difference is below 0; NaN with
+        fewer than 2 seeds or no difference at all, 0 or 1 where every seed gives the same nonzero difference
     """
-    n, m = row.get("seeds", 0), other.get("seeds", 0)
-    if n < 2 or m < 2:
+    if len(differences) < 2 or not any(differences):
         return math.nan
-    std_row = row[f"{key}_ci95"] * math.sqrt(n) / float(scipy.stats.t.ppf(0.975, n - 1))
-    std_other = other[f"{key}_ci95"] * math.sqrt(m) / float(scipy.stats.t.ppf(0.975, m - 1))
-    difference = sign * (row[f"{key}_mean"] - other[f"{key}_mean"])
-    if std_row == std_other == 0:  # no spread on either side: the sign of the difference decides
-        return 0.0 if difference < 0 else 1.0
-    test = scipy.stats.ttest_ind_from_stats(difference, std_row, n, 0.0, std_other, m, equal_var=False, alternative="less")
-    return float(test.pvalue)
+    if len(set(differences)) == 1:
+        return 0.0 if differences[0] < 0 else 1.0
+    return float(scipy.stats.ttest_1samp(differences, 0.0, alternative="less").pvalue)
 
 
 def installed_packages() -> dict[str, str]:
@@ -1173,6 +1231,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     planned = plan(available, ALGORITHM_NAMES, *settings, code_digest=args.code_digest if args.report_only else None)
     paths = [spec.path(args.results_dir) for spec in planned]
     records = [json.loads(path.read_text()) for path in paths if path.exists()]
+    missing = [(spec.task, spec.algo, spec.seed) for spec, path in zip(planned, paths, strict=True) if not path.exists()]
     report_tasks = [env_id for env_id in TASKS if any(record["task"] == env_id for record in records)]
     report_algos = [algo for algo in ALGORITHM_NAMES if any(record["algo"] == algo for record in records)]
     runtime = time.perf_counter() - begin
@@ -1198,6 +1257,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         "runs_skipped": skipped,
         "runs_failed": failed,
         "runs_reported": len(records),
+        "missing": missing,
     }
     summary = summarise(records)
     write_tables(records, summary, args.results_dir, meta)

@@ -182,41 +182,39 @@ def test_quick_run_on_a_mujoco_task(tmp_path: Path) -> None:
     assert all(run["final_return_mean"] >= 1 for run in runs)
 
 
-def test_the_exploration_check_compares_the_default_with_the_best_fixed_std() -> None:
-    def row(task: str, algo: str, value: float, key: str) -> dict:
-        return {"task": task, "algo": algo, f"{key}_mean": value, f"{key}_ci95": 0.1, "seeds": 3}
-
+def test_the_exploration_check_compares_the_default_with_the_best_fixed_std_seed_by_seed() -> None:
     fixed = list(control.FIXED_STD_VARIANTS)
+
+    def runs(task: str, algo: str, values: list[float], key: str) -> list[dict]:
+        return [{"task": task, "algo": algo, "seed": seed, key: value} for seed, value in enumerate(values)]
+
+    toy = {"NDPG": [19.0, 19.2, 18.9], fixed[0]: [18.0, 18.1, 17.9], fixed[1]: [19.5, 19.6, 19.5], fixed[2]: [17.0] * 3}
+    lqr = {"NDPG": [0.02, 0.01, 0.03], fixed[0]: [0.05] * 3, fixed[1]: [0.01, 0.02, 0.02], fixed[2]: [0.3] * 3}
+    records = [record for algo, values in toy.items() for record in runs("ToyMDP-v0", algo, values, "final_return_mean")]
+    records += [record for algo, values in lqr.items() for record in runs("LQR1D-v0", algo, values, "gain_error")]
     summary = [
-        row("ToyMDP-v0", "NDPG", 19.0, "final_return"),
-        *(row("ToyMDP-v0", algo, value, "final_return") for algo, value in zip(fixed, (18.0, 19.5, 17.0), strict=True)),
-        row("LQR1D-v0", "NDPG", 0.02, "gain_error"),
-        *(row("LQR1D-v0", algo, value, "gain_error") for algo, value in zip(fixed, (0.05, 0.01, 0.3), strict=True)),
+        {"task": task, "algo": algo, f"{key}_mean": float(np.mean(values)), f"{key}_ci95": 0.1, "seeds": 3}
+        for task, table, key in (("ToyMDP-v0", toy, "final_return"), ("LQR1D-v0", lqr, "gain_error"))
+        for algo, values in table.items()
     ]
-    lines = control.exploration_check(summary, ["ToyMDP-v0", "LQR1D-v0", "Pendulum-v1"])
+    lines = control.exploration_check(summary, records, ["ToyMDP-v0", "LQR1D-v0", "Pendulum-v1"])
     table = [line for line in lines if line.startswith("| ToyMDP") or line.startswith("| LQR1D")]
     # The best fixed σ: the highest return, and on an LQR the smallest gain error.
-    assert f"| {fixed[1]} | -0.5 |" in table[0] and f"| {fixed[1]} | +0.01 |" in table[1]
-    # Welch's test on the summaries: 0.5 apart with CIs of ±0.1 is far beyond noise; 0.01 apart is not.
-    assert table[0].endswith("| worse |") and table[1].endswith("| within noise |")
+    assert f"| {fixed[1]} | -0.5 |" in table[0] and f"| {fixed[1]} | +0.00333 |" in table[1]
+    # Paired by seed: 0.5 lower on every seed is far beyond noise; the LQR's differences change sign.
+    differences = [-0.5, -0.4, -0.6]
+    p_toy = scipy.stats.ttest_1samp(differences, 0.0, alternative="less").pvalue
+    assert f"| {p_toy:.2g} | worse |" in table[0] and table[1].endswith("| within noise |")
     assert not any(line.startswith("| Pendulum") for line in lines)  # no runs, no row
-    assert control.exploration_check(summary[:1], ["ToyMDP-v0"]) == []
+    assert control.exploration_check(summary[:1], records, ["ToyMDP-v0"]) == []
 
 
-def test_welch_p_matches_scipy_on_the_samples_behind_the_summaries() -> None:
-    rng = np.random.default_rng(0)
-    a, b = rng.normal(1.0, 1.0, 5), rng.normal(2.0, 0.5, 4)
-
-    def summary(values: np.ndarray) -> dict:
-        mean, ci = control.mean_and_ci(values)
-        return {"final_return_mean": mean, "final_return_ci95": ci, "seeds": len(values)}
-
-    expected = scipy.stats.ttest_ind(a, b, equal_var=False, alternative="less").pvalue
-    assert control.welch_p_less(summary(a), summary(b), "final_return") == pytest.approx(expected, rel=1e-9)
-    # Lower is better: a smaller gain error is not worse.
-    low = {"gain_error_mean": 0.01, "gain_error_ci95": 0.01, "seeds": 3}
-    high = {"gain_error_mean": 0.5, "gain_error_ci95": 0.01, "seeds": 3}
-    assert control.welch_p_less(low, high, "gain_error", sign=-1.0) > 0.99
+def test_the_paired_p_value_is_scipys_and_handles_ties() -> None:
+    differences = [-0.3, 0.1, -0.5, -0.2]
+    expected = scipy.stats.ttest_1samp(differences, 0.0, alternative="less").pvalue
+    assert control.paired_p_less(differences) == pytest.approx(expected, rel=1e-12)
+    assert math.isnan(control.paired_p_less([0.0, 0.0, 0.0])) and math.isnan(control.paired_p_less([-1.0]))
+    assert control.paired_p_less([-0.2, -0.2]) == 0.0 and control.paired_p_less([0.2, 0.2]) == 1.0
 
 
 def test_the_code_digest_ignores_docstrings_and_comments_but_not_code() -> None:
