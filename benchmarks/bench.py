@@ -770,17 +770,19 @@ def report(results: dict[str, Any]) -> str:
         f"## (c) SB3 TD3 and DDPG on {ENV_ID}, rl-zoo's Pendulum-v1 hyperparameters, N = {td3['n_steps']} steps",
         "",
         "| algorithm | warm-up steps/s | training steps/s | s for N | µs/step over N | CPU µs/step over N "
-        "| DPG × faster | NDPG × faster | DPG × faster, training phase |",
-        "|---|---:|---:|---:|---:|---:|---:|---:|---:|",
+        "| DPG × faster | NDPG × faster | DPG × faster, training phase | DPG (defaults) × faster |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
     for algo, row in results["sb3"].items():
         estimate = " (est.)" if row["seconds_for_n_steps_is_estimate"] else ""
         speedups = [row["us_per_step"] / rows[learn_key(name, False)]["us_per_step"] for name in ("DPG", "NDPG")]
         training = row["train_us_per_step"] / rows[learn_key("DPG", False)]["us_per_step"]
+        against_defaults = row["us_per_step"] / rows[learn_key("DPG", False, defaults=True)]["us_per_step"]
         lines.append(
             f"| {algo.upper()} (learning_starts={row['learning_starts']}) | {row['warmup_steps_per_s']:,.0f} | "
             f"{row['train_steps_per_s']:,.1f} | {row['seconds_for_n_steps']:,.1f}{estimate} | {row['us_per_step']:,.0f} | "
-            f"{row['cpu_us_per_step']:,.0f} | {speedups[0]:,.0f} | {speedups[1]:,.0f} | {training:,.0f} |"
+            f"{row['cpu_us_per_step']:,.0f} | {speedups[0]:,.0f} | {speedups[1]:,.0f} | {training:,.0f} | "
+            f"{against_defaults:,.0f} |"
         )
     lines += [
         "",
@@ -788,7 +790,9 @@ def report(results: dict[str, Any]) -> str:
         f"gradient steps, then one gradient step per env step ({td3['run_steps']} steps run; "
         f"{'time for N estimated from the two phase rates' if td3['seconds_for_n_steps_is_estimate'] else 'measured'}). "
         f"MlpPolicy {td3['hyperparameters']['policy_kwargs']}, one torch thread. Speed-ups divide µs per step by "
-        f"DPG/NDPG's learn() without evaluation (section b, {n} steps).",
+        f"DPG/NDPG's learn() without evaluation on their thesis settings (section b, {n} steps), the last column by "
+        "DPG's on its defaults, whose critic refits ten trials' data every trial. TD3 and DDPG are timed once, "
+        "DPG as the best of section (b)'s repeats.",
         "",
         "## (d) one train() (trial assembly + LSTD-Q fit + natural step + logging), NDPG, n RBF centres on the Toy box",
         "",
