@@ -1,7 +1,7 @@
 """
 Speed and memory benchmarks of sb3-dpg, measured side by side in one run on one machine.
 
-    python benchmarks/bench.py            # full run (10.6 min in the committed RESULTS.md, 2 cores)
+    python benchmarks/bench.py            # full run (20.0 min in the committed RESULTS.md, 2 cores)
     python benchmarks/bench.py --quick    # smaller step counts and grid slice (about 2 minutes)
 
 Sections (issue 5):
@@ -21,7 +21,7 @@ Sections (issue 5):
     shortcuts older versions took (issue 13).
 
 Timings use ``time.perf_counter`` (wall) and, alongside, ``time.process_time`` (CPU time of this
-process), which other processes' load barely moves: on a shared machine the CPU columns are the ones
+process), which other processes' load moves much less: on a shared machine the CPU columns are the ones
 to compare across runs. Repeated measurements are interleaved (floor, each configuration, the floor
 again, ...) so that load hits all of them alike, and the best of the repeats is reported, as
 ``timeit`` does; all samples are kept in ``results.json``.
@@ -751,7 +751,7 @@ def report(results: dict[str, Any]) -> str:
         f"`{results['command']}` — {m['cpu']}, {m['cores']} cores, load average {m['load_average_at_start'][0]:.1f} at "
         f"start; Python {m['python']}, numpy {m['numpy']}, torch {m['torch']}, SB3 {m['stable_baselines3']}, "
         f"sb3-dpg {m['sb3_dpg']}; {results['total_seconds'] / 60:.1f} min in all. Wall = `perf_counter`; CPU = "
-        "`process_time` of the timed process, which the load of other processes barely moves.",
+        "`process_time` of the timed process, which the load of other processes moves much less.",
         "",
         f"## (a, b) learn() on {ENV_ID}: {n} steps, best of {learn['repeats']} interleaved repeats",
         "",
