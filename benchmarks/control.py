@@ -651,6 +651,18 @@ def plan(
     return specs
 
 
+def stored_records(specs: Sequence[RunSpec], results_dir: Path) -> tuple[list[dict[str, Any]], list[RunSpec]]:
+    """:return: the records of the ``specs`` that have a result file, in their order, and the specs that have none"""
+    records, missing = [], []
+    for spec in specs:
+        path = spec.path(results_dir)
+        if path.exists():
+            records.append(json.loads(path.read_text()))
+        else:
+            missing.append(spec)
+    return records, missing
+
+
 def execute(specs: list[RunSpec], results_dir: Path, workers: int) -> tuple[list[dict[str, Any]], int, int]:
     """
     Run what has no result file yet (in ``workers`` spawned processes when more than one).
@@ -1229,9 +1241,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     # --tasks and --algos ran now: a partial rerun updates the whole report instead of replacing it.
     available = [env_id for env_id in TASKS if env_id not in without_mujoco]
     planned = plan(available, ALGORITHM_NAMES, *settings, code_digest=args.code_digest if args.report_only else None)
-    paths = [spec.path(args.results_dir) for spec in planned]
-    records = [json.loads(path.read_text()) for path in paths if path.exists()]
-    missing = [(spec.task, spec.algo, spec.seed) for spec, path in zip(planned, paths, strict=True) if not path.exists()]
+    records, not_stored = stored_records(planned, args.results_dir)
     report_tasks = [env_id for env_id in TASKS if any(record["task"] == env_id for record in records)]
     report_algos = [algo for algo in ALGORITHM_NAMES if any(record["algo"] == algo for record in records)]
     runtime = time.perf_counter() - begin
@@ -1257,7 +1267,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         "runs_skipped": skipped,
         "runs_failed": failed,
         "runs_reported": len(records),
-        "missing": missing,
+        "missing": [(spec.task, spec.algo, spec.seed) for spec in not_stored],
     }
     summary = summarise(records)
     write_tables(records, summary, args.results_dir, meta)

@@ -36,7 +36,6 @@ cores at the default 5 seeds and 50k steps (11 at 3 seeds); needs the ``bench`` 
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 import time
 from pathlib import Path
@@ -120,8 +119,7 @@ def main() -> None:
     start = time.perf_counter()
     specs = plan(args.seeds, args.budget)
     if args.report_only:
-        paths = [spec.path(RESULTS) for spec in specs]
-        records, failed = [json.loads(path.read_text()) for path in paths if path.exists()], 0
+        records, failed = control.stored_records(specs, RESULTS)[0], 0
     else:
         records, _, failed = control.execute(specs, RESULTS, args.workers)
     text = table(records)
