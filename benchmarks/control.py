@@ -187,10 +187,22 @@ PEER_CLASSES: dict[str, type[BaseAlgorithm]] = {"SAC": SAC, "TD3": TD3, "ARS": A
 #: wide as half the critic's distance to its maximum, the noise correlated over 5 % of the horizon at the
 #: start and white at the end): the check that the default is no worse on a task than the best of these fixed σ.
 FIXED_STD_VARIANTS: dict[str, tuple[str, float]] = {f"NDPG σ={std:g}": ("NDPG", std) for std in (0.1, 0.2, 0.4)}
-ALGORITHM_NAMES: tuple[str, ...] = (*SB3_DPG_ALGORITHMS, *FIXED_STD_VARIANTS, *PEER_CLASSES)
+#: The algorithms whose plotted curves carry their CI band: the classes of the shared step rule and critic, and the
+#: peers; the thesis's adaptive-step classes and the variants are drawn as dotted lines.
+BANDED_ALGORITHMS: tuple[str, ...] = ("DPG", "NDPG", "SPG", "NSPG", *PEER_CLASSES)
+#: SPG and NSPG off-policy from DPG's default exploration (``behaviour_std="adaptive"``) instead of their default
+#: on-policy sampling from π (σ_π = 0.5): whether the shared exploration would carry over to the stochastic classes.
+ADAPTIVE_BEHAVIOUR_VARIANTS: dict[str, str] = {f"{name} β=adaptive": name for name in ("SPG", "NSPG")}
+ALGORITHM_NAMES: tuple[str, ...] = (
+    *SB3_DPG_ALGORITHMS,
+    *FIXED_STD_VARIANTS,
+    *ADAPTIVE_BEHAVIOUR_VARIANTS,
+    *PEER_CLASSES,
+)
 ALGORITHM_GROUPS: dict[str, tuple[str, ...]] = {
     "sb3-dpg": tuple(SB3_DPG_ALGORITHMS),
     "fixed-std": tuple(FIXED_STD_VARIANTS),
+    "spg-adaptive": tuple(ADAPTIVE_BEHAVIOUR_VARIANTS),
     "peers": tuple(PEER_CLASSES),
     "all": ALGORITHM_NAMES,
 }
@@ -337,7 +349,7 @@ def make_sb3_dpg_model(
     :param algo_class: the sb3-dpg class
     :param env: the training env
     :param hyperparameters: the task's ``policy_kwargs`` (:data:`TASKS`) and, for a run of
-        :data:`FIXED_STD_VARIANTS`, its fixed ``behaviour_std``
+        :data:`FIXED_STD_VARIANTS` or :data:`ADAPTIVE_BEHAVIOUR_VARIANTS`, its ``behaviour_std``
     :param seed: the run's seed
     :return: the model
     """
@@ -631,6 +643,9 @@ def plan(
                 elif algo in FIXED_STD_VARIANTS:
                     hyperparameters = {"policy_kwargs": task.policy_kwargs, "behaviour_std": FIXED_STD_VARIANTS[algo][1]}
                     source, digest = "sb3-dpg defaults but a fixed σ_β, TASKS features", sb3_dpg_digest
+                elif algo in ADAPTIVE_BEHAVIOUR_VARIANTS:
+                    hyperparameters = {"policy_kwargs": task.policy_kwargs, "behaviour_std": "adaptive"}
+                    source, digest = "sb3-dpg defaults but DPG's adaptive exploration, TASKS features", sb3_dpg_digest
                 else:
                     hyperparameters = {"policy_kwargs": task.policy_kwargs}
                     source, digest = "sb3-dpg defaults, TASKS features", sb3_dpg_digest
@@ -843,7 +858,10 @@ def figure_name(env_id: str) -> str:
 
 
 def plot_task(env_id: str, records: list[dict[str, Any]], algos: Sequence[str], path: Path) -> None:
-    """Return against env steps and against training wall time, mean ± 95% CI over seeds, one line per algorithm."""
+    """
+    Return against env steps and against training wall time, mean over seeds, one line per algorithm;
+    the 95% CI as a band for :data:`BANDED_ALGORITHMS` (a band for each of the 14 would hide the lines).
+    """
     import matplotlib
 
     matplotlib.use("Agg")
@@ -852,18 +870,24 @@ def plot_task(env_id: str, records: list[dict[str, Any]], algos: Sequence[str], 
     groups = _group((record for record in records if record["task"] == env_id), ("algo",))
     figure, (by_steps, by_time) = plt.subplots(1, 2, figsize=(12, 4.5))
     palette = plt.get_cmap("tab20")
-    # The dark shades of tab20 first, then the light ones: neighbours in the legend stay distinct.
-    colours = [palette(index) for index in (*range(0, 20, 2), *range(1, 20, 2))]
+    # The dark shades of tab20 for the banded curves, the light ones for the dotted: those stand out.
+    dark, light = (
+        iter([palette(index) for index in range(0, 20, 2)] * 2),
+        iter([palette(index) for index in range(1, 20, 2)] * 2),
+    )
     spread: list[float] = []
-    for index, algo in enumerate(algo for algo in algos if (algo,) in groups):
+    for algo in (algo for algo in algos if (algo,) in groups):
         stats = curve_statistics(groups[(algo,)])
-        style = "--" if algo in PEER_CLASSES else "-"
-        colour = colours[index % len(colours)]
+        banded = algo in BANDED_ALGORITHMS
+        style = "--" if algo in PEER_CLASSES else "-" if banded else ":"
+        colour = next(dark if banded else light)
         low, high = stats["return_mean"] - stats["return_ci95"], stats["return_mean"] + stats["return_ci95"]
         spread.extend(stats["return_mean"])
+        label = f"{algo} ({len(groups[(algo,)])} seeds{'' if banded else ', no CI band'})"
         for axes, x in ((by_steps, stats["timesteps"]), (by_time, np.maximum(stats["train_wall_s"], 1e-3))):
-            axes.plot(x, stats["return_mean"], style, color=colour, label=f"{algo} ({len(groups[(algo,)])} seeds)")
-            axes.fill_between(x, low, high, color=colour, alpha=0.15, linewidth=0)
+            axes.plot(x, stats["return_mean"], style, color=colour, label=label, linewidth=1.5 if banded else 1.0)
+            if banded:
+                axes.fill_between(x, low, high, color=colour, alpha=0.15, linewidth=0)
     if TASKS[env_id].group == "lqr":
         for (label, level), line in zip(lqr_references(env_id).items(), (":", "-."), strict=True):
             for axes in (by_steps, by_time):
@@ -1013,7 +1037,13 @@ def report(
             if row["family"] != "sb3-dpg":
                 settings = f"{source}: {_hyperparameter_text(first)}"
             else:
-                settings = "defaults" if algo not in FIXED_STD_VARIANTS else "defaults, `behaviour_std` fixed"
+                settings = (
+                    "defaults, `behaviour_std` fixed"
+                    if algo in FIXED_STD_VARIANTS
+                    else 'defaults, `behaviour_std="adaptive"` (off-policy)'
+                    if algo in ADAPTIVE_BEHAVIOUR_VARIANTS
+                    else "defaults"
+                )
             lines.append(
                 f"| {algo} | {row['seeds']} | {_format(row['final_return_mean'], row['final_return_ci95'])} | {gain}"
                 f"{steps:,.0f} | {row['wall_s_mean']:.1f} | {row['cpu_s_mean']:.1f} | {settings} |"

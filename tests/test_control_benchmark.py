@@ -162,8 +162,12 @@ def test_task_and_algorithm_selection() -> None:
     tasks, groups = list(control.TASKS), control.task_groups()
     assert control.select("lqr,Pendulum-v1", tasks, groups, "task") == ["Pendulum-v1", "LQR1D-v0", "LQR2D-v0", "LQR4D-v0"]
     assert control.select("peers", control.ALGORITHM_NAMES, control.ALGORITHM_GROUPS, "algorithm") == ["SAC", "TD3", "ARS"]
-    # Every algorithm: the 8 classes, NDPG with 3 fixed σ_β, and the 3 peers.
-    assert len(control.select("all", control.ALGORITHM_NAMES, control.ALGORITHM_GROUPS, "algorithm")) == 14
+    # Every algorithm: the 8 classes, NDPG with 3 fixed σ_β, SPG and NSPG off-policy, and the 3 peers.
+    assert len(control.select("all", control.ALGORITHM_NAMES, control.ALGORITHM_GROUPS, "algorithm")) == 16
+    assert control.select("spg-adaptive", control.ALGORITHM_NAMES, control.ALGORITHM_GROUPS, "algorithm") == [
+        "SPG β=adaptive",
+        "NSPG β=adaptive",
+    ]
     assert control.select("fixed-std", control.ALGORITHM_NAMES, control.ALGORITHM_GROUPS, "algorithm") == list(
         control.FIXED_STD_VARIANTS
     )
