@@ -968,7 +968,10 @@ def report(
         "",
         "- sb3-dpg classes: their defaults, no `GreedyEvalCallback` (the benchmark evaluates every algorithm alike); "
         "the feature map per task from `TASKS` in "
-        "`benchmarks/control.py` (`{}` = RBF centres over the observation box).",
+        "`benchmarks/control.py` (`{}` = RBF centres over the observation box). The adaptive classes (ADPG, ANDPG, "
+        "ASPG, ANSPG) are the thesis's Matsubara step, whose `c` is in units of the return, with its exploration and "
+        "critic. Variants: NDPG with a fixed white σ_β (`NDPG σ=…`); SPG and NSPG off-policy from DPG's default "
+        "exploration (`… β=adaptive`) instead of their on-policy σ_π = 0.5.",
         "- SAC, TD3 (SB3) and ARS (sb3-contrib): rl-zoo's hyperparameters for the env where rl-zoo has them (an "
         "entry for another version of the env counts), otherwise rl-zoo's `default` entry; the source is given per "
         "row. rl-zoo's `n_timesteps` is replaced by the task's budget, the same for every algorithm of a task.",

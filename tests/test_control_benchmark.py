@@ -249,3 +249,20 @@ def test_the_held_out_study_plans_its_own_tasks_with_the_benchmarks_runs() -> No
         else:  # run_one builds the class named by the run's first word, with the variant's settings
             assert run.algo.split(" ")[0] in sb3_dpg.ALGORITHMS
             assert run.hyperparameters == {"policy_kwargs": control.LINEAR, **held_out.VARIANTS[run.algo]}
+
+
+def test_the_spg_variants_sample_off_policy_from_dpgs_default_exploration(tmp_path: Path) -> None:
+    (default,) = control.plan(["ToyMDP-v0"], ["SPG"], 1, 0.05, 2, 2, 5)
+    (variant,) = control.plan(["ToyMDP-v0"], ["SPG β=adaptive"], 1, 0.05, 2, 2, 5)
+    assert "behaviour_std" not in default.hyperparameters
+    assert variant.hyperparameters == {**default.hyperparameters, "behaviour_std": "adaptive"}
+    assert variant.library_digest == default.library_digest and variant.digest != default.digest
+    result = control.main(
+        ["--quick", "--tasks", "ToyMDP-v0", "--algos", "SPG,SPG β=adaptive", "--seeds", "1", "--out", str(tmp_path)]
+    )
+    runs = json.loads((result["results_dir"] / "results.json").read_text())["runs"]
+    default_run, variant_run = sorted(runs, key=lambda run: run["algo"] != "SPG")
+    # The same seed and envs, another behaviour noise: other returns.
+    assert default_run["final_returns"] != variant_run["final_returns"]
+    report = (tmp_path / "BENCHMARKS.md").read_text()
+    assert "| SPG β=adaptive | 1 |" in report and 'defaults, `behaviour_std="adaptive"` (off-policy)' in report
