@@ -67,6 +67,7 @@ import hashlib
 import importlib.metadata
 import importlib.resources
 import importlib.util
+import itertools
 import json
 import math
 import multiprocessing
@@ -860,7 +861,7 @@ def figure_name(env_id: str) -> str:
 def plot_task(env_id: str, records: list[dict[str, Any]], algos: Sequence[str], path: Path) -> None:
     """
     Return against env steps and against training wall time, mean over seeds, one line per algorithm;
-    the 95% CI as a band for :data:`BANDED_ALGORITHMS` (a band for each of the 14 would hide the lines).
+    the 95% CI as a band for :data:`BANDED_ALGORITHMS` (a band for every algorithm would hide the lines).
     """
     import matplotlib
 
@@ -871,10 +872,7 @@ def plot_task(env_id: str, records: list[dict[str, Any]], algos: Sequence[str], 
     figure, (by_steps, by_time) = plt.subplots(1, 2, figsize=(12, 4.5))
     palette = plt.get_cmap("tab20")
     # The dark shades of tab20 for the banded curves, the light ones for the dotted: those stand out.
-    dark, light = (
-        iter([palette(index) for index in range(0, 20, 2)] * 2),
-        iter([palette(index) for index in range(1, 20, 2)] * 2),
-    )
+    dark, light = (itertools.cycle([palette(index) for index in range(first, 20, 2)]) for first in (0, 1))
     spread: list[float] = []
     for algo in (algo for algo in algos if (algo,) in groups):
         stats = curve_statistics(groups[(algo,)])
