@@ -184,16 +184,49 @@ TASKS: dict[str, Task] = {
 }
 
 PEER_CLASSES: dict[str, type[BaseAlgorithm]] = {"SAC": SAC, "TD3": TD3, "ARS": ARS}
+
+
+@dataclasses.dataclass(frozen=True)
+class Variant:
+    """
+    An sb3-dpg class with its defaults but another exploration.
+
+    :param algo: the class's name
+    :param behaviour_std: its ``behaviour_std``
+    :param source: the runs' ``hyperparameter_source`` (part of their digest)
+    :param settings: what the report's hyperparameter column says of it
+    """
+
+    algo: str
+    behaviour_std: float | str
+    source: str
+    settings: str
+
+
 #: NDPG with a fixed white-noise σ_β instead of its default exploration ("adaptive": σ annealed but kept as
 #: wide as half the critic's distance to its maximum, the noise correlated over 5 % of the horizon at the
 #: start and white at the end): the check that the default is no worse on a task than the best of these fixed σ.
-FIXED_STD_VARIANTS: dict[str, tuple[str, float]] = {f"NDPG σ={std:g}": ("NDPG", std) for std in (0.1, 0.2, 0.4)}
+FIXED_STD_VARIANTS: dict[str, Variant] = {
+    f"NDPG σ={std:g}": Variant(
+        "NDPG", std, "sb3-dpg defaults but a fixed σ_β, TASKS features", "defaults, `behaviour_std` fixed"
+    )
+    for std in (0.1, 0.2, 0.4)
+}
+#: SPG and NSPG off-policy from DPG's default exploration (``behaviour_std="adaptive"``) instead of their default
+#: on-policy sampling from π (σ_π = 0.5): whether the shared exploration would carry over to the stochastic classes.
+ADAPTIVE_BEHAVIOUR_VARIANTS: dict[str, Variant] = {
+    f"{name} β=adaptive": Variant(
+        name,
+        "adaptive",
+        "sb3-dpg defaults but DPG's adaptive exploration, TASKS features",
+        'defaults, `behaviour_std="adaptive"` (off-policy)',
+    )
+    for name in ("SPG", "NSPG")
+}
+VARIANTS: dict[str, Variant] = {**FIXED_STD_VARIANTS, **ADAPTIVE_BEHAVIOUR_VARIANTS}
 #: The algorithms whose plotted curves carry their CI band: the classes of the shared step rule and critic, and the
 #: peers; the thesis's adaptive-step classes and the variants are drawn as dotted lines.
 BANDED_ALGORITHMS: tuple[str, ...] = ("DPG", "NDPG", "SPG", "NSPG", *PEER_CLASSES)
-#: SPG and NSPG off-policy from DPG's default exploration (``behaviour_std="adaptive"``) instead of their default
-#: on-policy sampling from π (σ_π = 0.5): whether the shared exploration would carry over to the stochastic classes.
-ADAPTIVE_BEHAVIOUR_VARIANTS: dict[str, str] = {f"{name} β=adaptive": name for name in ("SPG", "NSPG")}
 ALGORITHM_NAMES: tuple[str, ...] = (
     *SB3_DPG_ALGORITHMS,
     *FIXED_STD_VARIANTS,
@@ -350,7 +383,7 @@ def make_sb3_dpg_model(
     :param algo_class: the sb3-dpg class
     :param env: the training env
     :param hyperparameters: the task's ``policy_kwargs`` (:data:`TASKS`) and, for a run of
-        :data:`FIXED_STD_VARIANTS` or :data:`ADAPTIVE_BEHAVIOUR_VARIANTS`, its ``behaviour_std``
+        :data:`VARIANTS`, its ``behaviour_std``
     :param seed: the run's seed
     :return: the model
     """
@@ -641,12 +674,10 @@ def plan(
                 if algo in PEER_CLASSES:
                     hyperparameters, source = zoo_entry(algo, env_id)
                     digest = peer_digest
-                elif algo in FIXED_STD_VARIANTS:
-                    hyperparameters = {"policy_kwargs": task.policy_kwargs, "behaviour_std": FIXED_STD_VARIANTS[algo][1]}
-                    source, digest = "sb3-dpg defaults but a fixed σ_β, TASKS features", sb3_dpg_digest
-                elif algo in ADAPTIVE_BEHAVIOUR_VARIANTS:
-                    hyperparameters = {"policy_kwargs": task.policy_kwargs, "behaviour_std": "adaptive"}
-                    source, digest = "sb3-dpg defaults but DPG's adaptive exploration, TASKS features", sb3_dpg_digest
+                elif algo in VARIANTS:
+                    variant = VARIANTS[algo]
+                    hyperparameters = {"policy_kwargs": task.policy_kwargs, "behaviour_std": variant.behaviour_std}
+                    source, digest = variant.source, sb3_dpg_digest
                 else:
                     hyperparameters = {"policy_kwargs": task.policy_kwargs}
                     source, digest = "sb3-dpg defaults, TASKS features", sb3_dpg_digest
@@ -1038,13 +1069,7 @@ def report(
             if row["family"] != "sb3-dpg":
                 settings = f"{source}: {_hyperparameter_text(first)}"
             else:
-                settings = (
-                    "defaults, `behaviour_std` fixed"
-                    if algo in FIXED_STD_VARIANTS
-                    else 'defaults, `behaviour_std="adaptive"` (off-policy)'
-                    if algo in ADAPTIVE_BEHAVIOUR_VARIANTS
-                    else "defaults"
-                )
+                settings = VARIANTS[algo].settings if algo in VARIANTS else "defaults"
             lines.append(
                 f"| {algo} | {row['seeds']} | {_format(row['final_return_mean'], row['final_return_ci95'])} | {gain}"
                 f"{steps:,.0f} | {row['wall_s_mean']:.1f} | {row['cpu_s_mean']:.1f} | {settings} |"
