@@ -104,6 +104,7 @@ import sb3_dpg
 from sb3_dpg import ALGORITHMS as SB3_DPG_ALGORITHMS
 from sb3_dpg.common.base_class import LinearPolicyGradient
 from sb3_dpg_envs.lqr import LQR, expected_cost, fitted_gain, gain_of, optimal_gain, relative_gain_error
+from sb3_dpg_envs.wrappers import REGISTRATIONS as SCALED_REGISTRATIONS
 from sb3_dpg_envs.wrappers import reward_factor_of
 
 REPOSITORY = Path(__file__).resolve().parent.parent
@@ -1075,6 +1076,7 @@ def report(
                 f"{steps:,.0f} | {row['wall_s_mean']:.1f} | {row['cpu_s_mean']:.1f} | {settings} |"
             )
         lines += ["", f"![{env_id}](figures/{figure_name(env_id)})"]
+    lines += scale_check(summary, tasks, algos)
     lines += exploration_check(summary, records, tasks)
     lines += missing_runs(meta.get("missing", []), algos)
     return "\n".join(lines) + "\n"
@@ -1110,6 +1112,73 @@ def missing_runs(missing: Sequence[tuple[str, str, int]], reported: Sequence[str
         runs = [f"{algo} ({', '.join(map(str, seeds))})" for (other, algo), seeds in by_run.items() if other == task]
         lines.append(f"| {task} | {'; '.join(runs)} |")
     return lines
+
+
+def _scale_label(factors: dict[str, float]) -> str:
+    """:return: what a rescaled variant changes, e.g. ``rewards ×0.01`` or ``action box ×10``"""
+    parts = [f"rewards ×{factors['reward_factor']:g}"] if "reward_factor" in factors else []
+    parts += [f"action box ×{factors['action_factor']:g}"] if "action_factor" in factors else []
+    return ", ".join(parts)
+
+
+def scale_check(summary: list[dict[str, Any]], tasks: Sequence[str], algos: Sequence[str]) -> list[str]:
+    """
+    :return: the markdown lines of the table that sets each algorithm's final return on the rescaled thesis
+        MDPs (in base-MDP units) against the 95 % CI of its final return on the base MDP; the variants of
+        :data:`VARIANTS` are left out (nothing if no base MDP has a rescaled variant reported)
+    """
+    rows = {(row["task"], row["algo"]): row for row in summary}
+    variants_of: dict[str, list[tuple[str, str]]] = {}
+    for env_id, base_id, factors in SCALED_REGISTRATIONS:
+        if env_id in tasks and base_id in tasks:
+            kwargs = {key: value for key, value in factors.items() if key != "base_id"}
+            variants_of.setdefault(base_id, []).append((env_id, _scale_label(kwargs)))
+    labels = list(dict.fromkeys(label for variants in variants_of.values() for _, label in variants))
+    table = []
+    for base_id, variants in variants_of.items():
+        for algo in algos:
+            base = rows.get((base_id, algo))
+            if algo in VARIANTS or base is None:
+                continue
+            low = base["final_return_mean"] - base["final_return_ci95"]
+            high = base["final_return_mean"] + base["final_return_ci95"]
+            cells, inside, reported = {}, 0, 0
+            for env_id, label in variants:
+                row = rows.get((env_id, algo))
+                if row is None:
+                    cells[label] = "–"
+                    continue
+                mean = row["final_return_mean"]
+                reported += 1
+                inside += low <= mean <= high
+                text = f"{mean:.4g}" if low <= mean <= high else f"**{mean:.4g}**"
+                seeds = "" if row["seeds"] == base["seeds"] else f" ({row['seeds']} seed{'s' * (row['seeds'] > 1)})"
+                cells[label] = text + seeds
+            if reported:
+                table.append(
+                    f"| {base_id} | {algo} | {_format(base['final_return_mean'], base['final_return_ci95'])} | "
+                    + " | ".join(cells.get(label, "–") for label in labels)
+                    + f" | {inside} of {reported} |"
+                )
+    if not table:
+        return []
+    return [
+        "",
+        "## The thesis MDPs at other scales",
+        "",
+        "Each algorithm's final return on the rescaled thesis MDPs, in the base MDP's units (returns divided by the "
+        "reward factor), against the mean ± 95% CI of its own runs on the base MDP. **Bold**: outside that "
+        "interval. A method that does not depend on the scale gives the same returns but for rounding (SB3's "
+        "VecEnv stores rewards as float32, so a scaled reward rounds differently; the wide box's actions are "
+        "scaled and unscaled in floating point), which over a long run can grow as a change of seed would. "
+        "With few seeds an interval is wide, so *inside* shows no dependence that the seeds can resolve, not "
+        "its absence; a narrow one (a method whose seeds agree) is left by rounding alone. The peers run "
+        "rl-zoo's `default` entry on every scale.",
+        "",
+        "| base MDP | algorithm | base MDP | " + " | ".join(labels) + " | inside the CI |",
+        "|---|---|---:|" + "---:|" * len(labels) + "---|",
+        *table,
+    ]
 
 
 def exploration_check(summary: list[dict[str, Any]], records: list[dict[str, Any]], tasks: Sequence[str]) -> list[str]:

@@ -266,3 +266,27 @@ def test_the_spg_variants_sample_off_policy_from_dpgs_default_exploration(tmp_pa
     assert default_run["final_returns"] != variant_run["final_returns"]
     report = (tmp_path / "BENCHMARKS.md").read_text()
     assert "| SPG β=adaptive | 1 |" in report and 'defaults, `behaviour_std="adaptive"` (off-policy)' in report
+
+
+def test_the_scale_check_sets_the_rescaled_returns_against_the_base_mdps_interval() -> None:
+    def row(task: str, algo: str, mean: float, ci: float = 0.5, seeds: int = 3) -> dict:
+        return {"task": task, "algo": algo, "final_return_mean": mean, "final_return_ci95": ci, "seeds": seeds}
+
+    variant = next(iter(control.VARIANTS))
+    summary = [
+        row("ToyMDP-v0", "NDPG", 20.0),
+        row("ToyMDPSmallReward-v0", "NDPG", 20.4),  # inside [19.5, 20.5]
+        row("ToyMDPLargeReward-v0", "NDPG", 18.0),  # outside
+        row("ToyMDPWideAction-v0", "NDPG", 19.5, seeds=2),  # on the edge counts as inside
+        row("ToyMDP-v0", "SAC", 15.0),
+        row("ToyMDP-v0", variant, 20.0),
+        row("ToyMDPSmallReward-v0", variant, 20.0),
+    ]
+    tasks = ["ToyMDP-v0", "ToyMDPSmallReward-v0", "ToyMDPLargeReward-v0", "ToyMDPWideAction-v0", "GridWorldMDP-v0"]
+    lines = control.scale_check(summary, tasks, ["NDPG", "SAC", variant])
+    assert "| base MDP | algorithm | base MDP | rewards ×0.01 | rewards ×100 | action box ×10 | inside the CI |" in lines
+    table = [line for line in lines if line.startswith("| ToyMDP-v0")]
+    # SAC has no rescaled run and the variants are left out: one row.
+    assert table == ["| ToyMDP-v0 | NDPG | 20 ± 0.5 | 20.4 | **18** | 19.5 (2 seeds) | 2 of 3 |"]
+    assert control.scale_check(summary[:1], tasks, ["NDPG"]) == []  # no rescaled run, no section
+    assert control.scale_check(summary, ["ToyMDP-v0", "LQR1D-v0"], ["NDPG"]) == []  # no rescaled task reported
