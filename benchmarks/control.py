@@ -119,6 +119,13 @@ LINEAR_NO_BIAS = dict(features="linear", features_kwargs=dict(bias=False))
 #: The angle from (cos θ, sin θ): a 13 × 13 RBF grid over (θ, θ̇) with wrapped distance. Chosen on Pendulum-v1
 #: itself, among 9 × 9, 11 × 11, 13 × 13, 15 × 15 and 15 × 11 grids (NDPG's defaults, 100k steps).
 PENDULUM_FEATURES = dict(features="rbf", features_kwargs=dict(angle_pairs=[(0, 1)], n_centres=[13, 13]))
+#: The thesis's Cart Pole features, 10 RBF centres per dimension, as its figure recipes and ``zoo_configs/`` set
+#: them; the generic default for a 2-D box, 5 per dimension, is too coarse for the swing-up (NDPG 59.5 ± 1.5).
+CART_POLE_FEATURES = dict(features_kwargs=dict(n_centres=10))
+CART_POLE_CHOICE = (
+    "10 centres per dimension are the thesis's Cart Pole features, as its figure recipes and `zoo_configs/` set "
+    "them; they replaced the generic 5 per dimension (NDPG 59.5 ± 1.5) after this benchmark showed SAC at 87.9"
+)
 #: A linear gain (no bias) and the LQR's value shape, a quadratic form plus a constant, as the baseline.
 LQR_FEATURES = dict(LINEAR_NO_BIAS, value_features="quadratic", value_features_kwargs=dict(linear_terms=False))
 
@@ -175,10 +182,10 @@ TASKS: dict[str, Task] = {
     "GridWorldMDPSmallReward-v0": Task("thesis", 10_000, {}),
     "GridWorldMDPLargeReward-v0": Task("thesis", 10_000, {}),
     "GridWorldMDPWideAction-v0": Task("thesis", 10_000, {}),
-    "CartPoleMDP-v0": Task("thesis", 20_000, {}),
-    "CartPoleMDPSmallReward-v0": Task("thesis", 20_000, {}),
-    "CartPoleMDPLargeReward-v0": Task("thesis", 20_000, {}),
-    "CartPoleMDPWideAction-v0": Task("thesis", 20_000, {}),
+    "CartPoleMDP-v0": Task("thesis", 20_000, CART_POLE_FEATURES, features_chosen_here=CART_POLE_CHOICE),
+    "CartPoleMDPSmallReward-v0": Task("thesis", 20_000, CART_POLE_FEATURES, features_chosen_here=CART_POLE_CHOICE),
+    "CartPoleMDPLargeReward-v0": Task("thesis", 20_000, CART_POLE_FEATURES, features_chosen_here=CART_POLE_CHOICE),
+    "CartPoleMDPWideAction-v0": Task("thesis", 20_000, CART_POLE_FEATURES, features_chosen_here=CART_POLE_CHOICE),
     "LQR1D-v0": Task("lqr", 15_000, LQR_FEATURES),
     "LQR2D-v0": Task("lqr", 15_000, LQR_FEATURES),
     "LQR4D-v0": Task("lqr", 20_000, LQR_FEATURES),
