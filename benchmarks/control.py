@@ -1156,9 +1156,10 @@ def scale_check(summary: list[dict[str, Any]], tasks: Sequence[str], algos: Sequ
                     cells[label] = "–"
                     continue
                 mean = row["final_return_mean"]
+                in_interval = low <= mean <= high
                 reported += 1
-                inside += low <= mean <= high
-                text = f"{mean:.4g}" if low <= mean <= high else f"**{mean:.4g}**"
+                inside += in_interval
+                text = f"{mean:.4g}" if in_interval else f"**{mean:.4g}**"
                 seeds = "" if row["seeds"] == base["seeds"] else f" ({row['seeds']} seed{'s' * (row['seeds'] > 1)})"
                 cells[label] = text + seeds
             if reported:
@@ -1179,10 +1180,10 @@ def scale_check(summary: list[dict[str, Any]], tasks: Sequence[str], algos: Sequ
         "VecEnv stores rewards as float32, so a scaled reward rounds differently; the wide box's actions are "
         "scaled and unscaled in floating point), which over a long run can grow as a change of seed would. "
         "With few seeds an interval is wide, so *inside* shows no dependence that the seeds can resolve, not "
-        "its absence; a narrow one (a method whose seeds agree) is left by rounding alone. The peers run "
+        "its absence; a narrow one (a method whose seeds agree) can be left by rounding alone. The peers run "
         "rl-zoo's `default` entry on every scale.",
         "",
-        "| base MDP | algorithm | base MDP | " + " | ".join(labels) + " | inside the CI |",
+        "| base MDP | algorithm | unscaled | " + " | ".join(labels) + " | inside the CI |",
         "|---|---|---:|" + "---:|" * len(labels) + "---|",
         *table,
     ]

@@ -284,7 +284,7 @@ def test_the_scale_check_sets_the_rescaled_returns_against_the_base_mdps_interva
     ]
     tasks = ["ToyMDP-v0", "ToyMDPSmallReward-v0", "ToyMDPLargeReward-v0", "ToyMDPWideAction-v0", "GridWorldMDP-v0"]
     lines = control.scale_check(summary, tasks, ["NDPG", "SAC", variant])
-    assert "| base MDP | algorithm | base MDP | rewards ×0.01 | rewards ×100 | action box ×10 | inside the CI |" in lines
+    assert "| base MDP | algorithm | unscaled | rewards ×0.01 | rewards ×100 | action box ×10 | inside the CI |" in lines
     table = [line for line in lines if line.startswith("| ToyMDP-v0")]
     # SAC has no rescaled run and the variants are left out: one row.
     assert table == ["| ToyMDP-v0 | NDPG | 20 ± 0.5 | 20.4 | **18** | 19.5 (2 seeds) | 2 of 3 |"]
