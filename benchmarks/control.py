@@ -119,8 +119,7 @@ LINEAR_NO_BIAS = dict(features="linear", features_kwargs=dict(bias=False))
 #: The angle from (cos θ, sin θ): a 13 × 13 RBF grid over (θ, θ̇) with wrapped distance. Chosen on Pendulum-v1
 #: itself, among 9 × 9, 11 × 11, 13 × 13, 15 × 15 and 15 × 11 grids (NDPG's defaults, 100k steps).
 PENDULUM_FEATURES = dict(features="rbf", features_kwargs=dict(angle_pairs=[(0, 1)], n_centres=[13, 13]))
-#: The thesis's Cart Pole features, 10 RBF centres per dimension, as its figure recipes and ``zoo_configs/`` set
-#: them; the generic default for a 2-D box, 5 per dimension, is too coarse for the swing-up (NDPG 59.5 ± 1.5).
+#: The thesis's Cart Pole features, 10 RBF centres per dimension (why: :data:`CART_POLE_CHOICE`, which the report prints).
 CART_POLE_FEATURES = dict(features_kwargs=dict(n_centres=10))
 CART_POLE_CHOICE = (
     "10 centres per dimension are the thesis's Cart Pole features, as its figure recipes and `zoo_configs/` set "
@@ -1121,8 +1120,11 @@ def missing_runs(missing: Sequence[tuple[str, str, int]], reported: Sequence[str
     return lines
 
 
-def _scale_label(factors: dict[str, float]) -> str:
-    """:return: what a rescaled variant changes, e.g. ``rewards ×0.01`` or ``action box ×10``"""
+def _scale_label(factors: dict[str, Any]) -> str:
+    """
+    :param factors: a rescaled variant's keyword arguments of ``make_scaled_env`` (its registration's)
+    :return: what the variant changes, e.g. ``rewards ×0.01`` or ``action box ×10``
+    """
     parts = [f"rewards ×{factors['reward_factor']:g}"] if "reward_factor" in factors else []
     parts += [f"action box ×{factors['action_factor']:g}"] if "action_factor" in factors else []
     return ", ".join(parts)
@@ -1138,8 +1140,7 @@ def scale_check(summary: list[dict[str, Any]], tasks: Sequence[str], algos: Sequ
     variants_of: dict[str, list[tuple[str, str]]] = {}
     for env_id, base_id, factors in SCALED_REGISTRATIONS:
         if env_id in tasks and base_id in tasks:
-            kwargs = {key: value for key, value in factors.items() if key != "base_id"}
-            variants_of.setdefault(base_id, []).append((env_id, _scale_label(kwargs)))
+            variants_of.setdefault(base_id, []).append((env_id, _scale_label(factors)))
     labels = list(dict.fromkeys(label for variants in variants_of.values() for _, label in variants))
     table = []
     for base_id, variants in variants_of.items():
@@ -1153,7 +1154,6 @@ def scale_check(summary: list[dict[str, Any]], tasks: Sequence[str], algos: Sequ
             for env_id, label in variants:
                 row = rows.get((env_id, algo))
                 if row is None:
-                    cells[label] = "–"
                     continue
                 mean = row["final_return_mean"]
                 in_interval = low <= mean <= high
