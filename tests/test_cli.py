@@ -218,7 +218,7 @@ def test_config_file(tmp_path):
 @pytest.mark.parametrize(
     ("text", "message"),
     [
-        ("Pendulm-v1:\n  n_timesteps: 1000\n", "The keys ['Pendulm-v1'] look like env ids"),
+        ("Pendulm-v1:\n  n_timesteps: 1000\n", "the keys ['Pendulm-v1'] look like env ids"),
         ("Pendulum-v1:\n  n_timesteps: 1000\n  critic_windw: 3\n", "['critic_windw'] is not an argument of NDPG"),
     ],
     ids=["keyed-by-a-mistyped-env", "a-mistyped-argument"],

@@ -85,6 +85,9 @@ def test_run_spec_rejects_bad_input():
     with pytest.raises(ValueError, match=r"\['policy_std'\] is not an argument of DPG"):
         tiny_spec(algorithm="DPG", params={"policy_std": 0.3})
     assert tiny_spec(algorithm="SPG", params={"policy_std": 0.3, "n_eval_episodes": 2}).params["policy_std"] == 0.3
+    # The evaluation's settings are accepted there, so a mistyped one is pointed to them too.
+    with pytest.raises(ValueError, match=r"did you mean: 'n_eval_episode' -> 'n_eval_episodes'"):
+        tiny_spec(params={"n_eval_episode": 2})
     # So does a step-rule keyword the rule does not take; a Figure 4-22 label's own rule counts.
     with pytest.raises(ValueError, match=r"do not fit step_rule='trust_region'.*'a'"):
         tiny_spec(algorithm="DPG", params={"step_rule_kwargs": {"a": 2.0}})

@@ -103,11 +103,33 @@ def _reject_unknown_arguments(cls: type, kwargs: dict[str, Any]) -> None:
             "callback=GreedyEvalCallback(eval_freq=..., n_eval_episodes=..., eval_env=...) "
             "(from sb3_dpg.common.callbacks) to learn(), and read its history."
         )
-    raise TypeError(f"{cls.__name__}() got unexpected keyword arguments {sorted(kwargs)}{_close_matches(cls, kwargs)}")
+    accepted = cls.constructor_arguments()
+    raise TypeError(f"{cls.__name__}() got unexpected keyword arguments {sorted(kwargs)}{_close_matches(kwargs, accepted)}")
 
 
-def _close_matches(cls: type[LinearPolicyGradient], names: Iterable[str]) -> str:
-    accepted = sorted(cls.constructor_arguments())
+def init_parameters(klass: type, top: type | None = None) -> list[inspect.Parameter]:
+    """
+    The keyword parameters of a constructor and of those it passes its ``**kwargs`` on to.
+
+    :param klass: the class
+    :param top: the last class of the MRO to read (default: the whole MRO)
+    :return: the own keyword parameters (not ``self``) of every class that defines ``__init__``, nearest
+        class first: a name appears once for each class that declares it
+    """
+    mro = klass.__mro__ if top is None else klass.__mro__[: klass.__mro__.index(top) + 1]
+    keyword = (inspect.Parameter.POSITIONAL_OR_KEYWORD, inspect.Parameter.KEYWORD_ONLY)
+    return [
+        parameter
+        for cls in mro
+        if "__init__" in vars(cls)
+        for parameter in list(inspect.signature(cls.__init__).parameters.values())[1:]
+        if parameter.kind in keyword
+    ]
+
+
+def _close_matches(names: Iterable[str], accepted: Iterable[str]) -> str:
+    """:return: `` (did you mean: 'x' -> 'y'?)`` for the names with a close accepted one, else ``""``"""
+    accepted = sorted(accepted)
     closest = {name: difflib.get_close_matches(str(name), accepted, n=1) for name in names}
     hints = [f"{name!r} -> {close[0]!r}" for name, close in closest.items() if close]
     return f" (did you mean: {', '.join(hints)}?)" if hints else ""
@@ -129,7 +151,7 @@ def check_argument_names(cls: type[LinearPolicyGradient], names: Iterable[str], 
     if unknown:
         raise ValueError(
             f"{where}: {unknown} {'is not an argument' if len(unknown) == 1 else 'are not arguments'} of "
-            f"{cls.__name__}{_close_matches(cls, unknown)}; see help({cls.__name__}) for its arguments"
+            f"{cls.__name__}{_close_matches(unknown, accepted)}; see help({cls.__name__}) for its arguments"
         )
 
 
@@ -434,12 +456,7 @@ class LinearPolicyGradient(BaseAlgorithm):
         :return: the keyword arguments the constructor takes: its own and those it passes on to the
             classes above it, up to this one (which rejects any other)
         """
-        names: set[str] = set()
-        for klass in cls.__mro__[: cls.__mro__.index(LinearPolicyGradient) + 1]:
-            if "__init__" in vars(klass):
-                parameters = inspect.signature(klass.__init__).parameters.values()
-                names |= {p.name for p in parameters if p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)}
-        return frozenset(names - {"self"})
+        return frozenset(parameter.name for parameter in init_parameters(cls, top=LinearPolicyGradient))
 
     @classmethod
     def _is_policy(cls, policy: Any) -> bool:

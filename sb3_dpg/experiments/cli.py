@@ -16,7 +16,6 @@ from __future__ import annotations
 import argparse
 import ast
 import functools
-import inspect
 import re
 import sys
 from collections.abc import Sequence
@@ -120,15 +119,12 @@ def numeric_parameters() -> frozenset[str]:
     """
     from sb3_dpg import ALGORITHMS
     from sb3_dpg.common import step_rules
+    from sb3_dpg.common.base_class import LinearPolicyGradient, init_parameters
 
-    def numeric(klass: type) -> set[str]:
-        names = set()
-        for cls in klass.__mro__:
-            if "__init__" in vars(cls) and cls.__module__.startswith("sb3_dpg"):
-                names |= {name for name, p in inspect.signature(cls.__init__).parameters.items() if _is_number(p.default)}
-        return names
+    def numeric(klass: type, top: type | None = None) -> set[str]:
+        return {parameter.name for parameter in init_parameters(klass, top) if _is_number(parameter.default)}
 
-    names = set().union(*(numeric(cls) for cls in ALGORITHMS.values()))
+    names = set().union(*(numeric(cls, LinearPolicyGradient) for cls in ALGORITHMS.values()))
     rule_classes = [
         value
         for value in vars(step_rules).values()

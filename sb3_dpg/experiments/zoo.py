@@ -124,9 +124,16 @@ def read_hyperparams(path: str | os.PathLike[str], env_id: str) -> dict[str, Any
         data = yaml.safe_load(stream) or {}
     if not isinstance(data, dict):
         raise ValueError(f"{path} must hold a mapping, got {type(data).__name__}")
-    if not _is_zoo_layout(data):
-        return copy.deepcopy(data)
-    return _entry(data, env_id, str(path))
+    if _is_zoo_layout(data):
+        return _entry(data, env_id, str(path))
+    # Keyed by env ids of which none is registered: not a plain mapping, but a file without this env's entry.
+    looks_keyed_by_env = [key for key in data if isinstance(key, str) and re.search(r"-v\d+$", key)]
+    if looks_keyed_by_env:
+        raise ValueError(
+            f"{path}: the keys {looks_keyed_by_env} look like env ids, which no registered env has: a file keyed by "
+            f"env ids needs an entry for {env_id!r} (or a 'default' one)"
+        )
+    return copy.deepcopy(data)
 
 
 def _entry(entries: dict[str, Any], env_id: str, where: str) -> dict[str, Any]:
@@ -274,12 +281,6 @@ def hyperparams_to_config(algorithm: str, env_id: str, hyperparams: dict[str, An
     n_envs = int(hyperparams.pop("n_envs", 1))
     env_kwargs = hyperparams.pop("env_kwargs", None) or {}
     callbacks = parse_callbacks(hyperparams.pop("callback", None))
-    looks_keyed_by_env = [key for key in hyperparams if isinstance(key, str) and re.search(r"-v\d+$", key)]
-    if looks_keyed_by_env:
-        raise ValueError(
-            f"The keys {looks_keyed_by_env} look like env ids, which no registered env has: a file keyed by env "
-            f"ids needs an entry for {env_id!r} (or a 'default' one)"
-        )
     check_argument_names(algorithm_class(algorithm), hyperparams, f"The hyperparameters for {env_id}")
     if "policy_kwargs" in hyperparams:
         hyperparams["policy_kwargs"] = parse_policy_kwargs(hyperparams["policy_kwargs"])
