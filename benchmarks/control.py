@@ -199,13 +199,13 @@ class Variant:
     An sb3-dpg class with its defaults but another exploration.
 
     :param algo: the class's name
-    :param behaviour_std: its ``behaviour_std``
+    :param kwargs: its constructor arguments other than the defaults (``behaviour_std``, ``policy_std``)
     :param source: the runs' ``hyperparameter_source`` (part of their digest)
     :param settings: what the report's hyperparameter column says of it
     """
 
     algo: str
-    behaviour_std: float | str
+    kwargs: dict[str, Any]
     source: str
     settings: str
 
@@ -215,35 +215,38 @@ class Variant:
 #: start and white at the end): the check that the default is no worse on a task than the best of these fixed σ.
 FIXED_STD_VARIANTS: dict[str, Variant] = {
     f"NDPG σ={std:g}": Variant(
-        "NDPG", std, "sb3-dpg defaults but a fixed σ_β, TASKS features", "defaults, `behaviour_std` fixed"
+        "NDPG",
+        {"behaviour_std": std},
+        "sb3-dpg defaults but a fixed σ_β, TASKS features",
+        "defaults, `behaviour_std` fixed",
     )
     for std in (0.1, 0.2, 0.4)
 }
-#: SPG and NSPG off-policy from DPG's default exploration (``behaviour_std="adaptive"``) instead of their default
-#: on-policy sampling from π (σ_π = 0.5): whether the shared exploration would carry over to the stochastic classes.
-ADAPTIVE_BEHAVIOUR_VARIANTS: dict[str, Variant] = {
-    f"{name} β=adaptive": Variant(
+#: SPG and NSPG sampling on-policy from π with a fixed σ_π = 0.5, as the thesis does and as they did by default
+#: before σ_π followed the shared exploration: what following it changes, task by task.
+ON_POLICY_VARIANTS: dict[str, Variant] = {
+    f"{name} σ_π=0.5": Variant(
         name,
-        "adaptive",
-        "sb3-dpg defaults but DPG's adaptive exploration, TASKS features",
-        'defaults, `behaviour_std="adaptive"` (off-policy)',
+        {"policy_std": 0.5, "behaviour_std": None},
+        "sb3-dpg defaults but on-policy from a fixed σ_π, TASKS features",
+        "defaults, `policy_std=0.5, behaviour_std=None` (on-policy)",
     )
     for name in ("SPG", "NSPG")
 }
-VARIANTS: dict[str, Variant] = {**FIXED_STD_VARIANTS, **ADAPTIVE_BEHAVIOUR_VARIANTS}
+VARIANTS: dict[str, Variant] = {**FIXED_STD_VARIANTS, **ON_POLICY_VARIANTS}
 #: The algorithms whose plotted curves carry their CI band: the classes of the shared step rule and critic, and the
 #: peers; the thesis's adaptive-step classes and the variants are drawn as dotted lines.
 BANDED_ALGORITHMS: tuple[str, ...] = ("DPG", "NDPG", "SPG", "NSPG", *PEER_CLASSES)
 ALGORITHM_NAMES: tuple[str, ...] = (
     *SB3_DPG_ALGORITHMS,
     *FIXED_STD_VARIANTS,
-    *ADAPTIVE_BEHAVIOUR_VARIANTS,
+    *ON_POLICY_VARIANTS,
     *PEER_CLASSES,
 )
 ALGORITHM_GROUPS: dict[str, tuple[str, ...]] = {
     "sb3-dpg": tuple(SB3_DPG_ALGORITHMS),
     "fixed-std": tuple(FIXED_STD_VARIANTS),
-    "spg-adaptive": tuple(ADAPTIVE_BEHAVIOUR_VARIANTS),
+    "spg-on-policy": tuple(ON_POLICY_VARIANTS),
     "peers": tuple(PEER_CLASSES),
     "all": ALGORITHM_NAMES,
 }
@@ -683,7 +686,7 @@ def plan(
                     digest = peer_digest
                 elif algo in VARIANTS:
                     variant = VARIANTS[algo]
-                    hyperparameters = {"policy_kwargs": task.policy_kwargs, "behaviour_std": variant.behaviour_std}
+                    hyperparameters = {"policy_kwargs": task.policy_kwargs, **variant.kwargs}
                     source, digest = variant.source, sb3_dpg_digest
                 else:
                     hyperparameters = {"policy_kwargs": task.policy_kwargs}
@@ -1006,8 +1009,9 @@ def report(
         "the feature map per task from `TASKS` in "
         "`benchmarks/control.py` (`{}` = RBF centres over the observation box). The adaptive classes (ADPG, ANDPG, "
         "ASPG, ANSPG) are the thesis's Matsubara step, whose `c` is in units of the return, with its exploration and "
-        "critic. Variants: NDPG with a fixed white σ_β (`NDPG σ=…`); SPG and NSPG off-policy from DPG's default "
-        "exploration (`… β=adaptive`) instead of their on-policy σ_π = 0.5.",
+        "critic. SPG and NSPG collect with DPG's default exploration and their σ_π follows its σ. Variants: NDPG "
+        "with a fixed white σ_β (`NDPG σ=…`); SPG and NSPG on-policy from a fixed σ_π = 0.5 (`… σ_π=0.5`), as the "
+        "thesis samples.",
         "- SAC, TD3 (SB3) and ARS (sb3-contrib): rl-zoo's hyperparameters for the env where rl-zoo has them (an "
         "entry for another version of the env counts), otherwise rl-zoo's `default` entry; the source is given per "
         "row. rl-zoo's `n_timesteps` is replaced by the task's budget, the same for every algorithm of a task.",

@@ -1,6 +1,6 @@
 """
-The shared defaults on tasks outside the control benchmark: NDPG on MuJoCo tasks that are in neither
-the control benchmark nor any issue, against sb3-contrib's ARS with rl-zoo's settings.
+The shared defaults on tasks outside the control benchmark: NDPG, SPG and NSPG on MuJoCo tasks that are
+in neither the control benchmark nor any issue, against sb3-contrib's ARS with rl-zoo's settings.
 
     python benchmarks/held_out.py [--seeds 5] [--workers 2] [--budget 50000]
 
@@ -12,8 +12,10 @@ it then added; so for the baseline these tasks are no longer held out, and the `
 rows show what the choice changed. The critic's value of a terminal state under reward centring was a
 fix of a derivation, not a choice among settings, but it was measured on this study's three tasks that
 terminate (InvertedDoublePendulum, Hopper, Walker2d; with InvertedPendulum and MountainCar) before it was
-committed. The feature map is the one the benchmark gives Swimmer: linear features of the raw
-observation, with their default baseline.
+committed. SPG's and NSPG's σ_π following the exploration was compared on these six tasks with the
+on-policy fixed σ_π it replaced before it became their default (the ``… σ_π=0.5`` rows). The feature map
+is the one the benchmark gives Swimmer: linear features of the raw observation, with their default
+baseline.
 
 Each run is one of ``control.py``'s: the same evaluation (20 deterministic episodes on separately seeded
 envs at the end, the untrained policy and the half-way one on 5 episodes), the same timing and the
@@ -26,6 +28,9 @@ same result files, under ``benchmarks/held_out_results/``; a run whose file exis
   (``critic_instruments="noise"``, an option).
 - ``NDPG σ=0.4``: the defaults but a fixed white behaviour σ of 0.4 half-widths (the best fixed σ on
   Swimmer-v5 with the linear baseline).
+- ``SPG``, ``NSPG``: the classes' defaults (DPG's exploration, σ_π following its σ).
+- ``SPG σ_π=0.5``, ``NSPG σ_π=0.5``: on-policy from a fixed σ_π = 0.5 (``behaviour_std=None``), their
+  default before.
 - ``ARS``: rl-zoo's entry for the env (or for another version of it), else rl-zoo's ``default``,
   as in ``control.py``. SAC and TD3 are left out: at these budgets one run costs them minutes per task.
 
@@ -56,6 +61,10 @@ VARIANTS: dict[str, dict[str, Any]] = {
     "NDPG linear baseline": {"policy_kwargs": control.LINEAR_BASELINE},
     "NDPG instruments=noise": {"critic_instruments": "noise"},
     "NDPG σ=0.4": {"behaviour_std": 0.4},
+    "SPG": {},
+    "SPG σ_π=0.5": {"policy_std": 0.5, "behaviour_std": None},
+    "NSPG": {},
+    "NSPG σ_π=0.5": {"policy_std": 0.5, "behaviour_std": None},
 }
 RESULTS = Path(__file__).resolve().parent / "held_out_results"
 
@@ -136,8 +145,10 @@ def main() -> None:
         "(5 episodes); steps: the env steps each run took, mean over seeds (ARS updates in whole rounds of "
         "2 · n_delta episodes and can take more than the budget). ARS's settings: " + "; ".join(ars_sources) + ". "
         "Not fully held out: the quadratic baseline of linear features, NDPG's default, was chosen on these six "
-        "tasks, and the terminal-state value of the critic was measured on the three that terminate before it was "
-        "committed (`benchmarks/held_out.py`'s docstring); no other setting was chosen on them."
+        "tasks, the terminal-state value of the critic was measured on the three that terminate before it was "
+        "committed, and SPG's and NSPG's σ_π following the exploration was compared on them with the fixed σ_π "
+        "it replaced before it became their default (`benchmarks/held_out.py`'s docstring); no other setting was "
+        "chosen on them."
     )
     RESULTS.mkdir(parents=True, exist_ok=True)
     (RESULTS / "SUMMARY.md").write_text(f"# sb3-dpg on tasks outside the control benchmark\n\n{header}\n\n{text}\n")

@@ -162,11 +162,11 @@ def test_task_and_algorithm_selection() -> None:
     tasks, groups = list(control.TASKS), control.task_groups()
     assert control.select("lqr,Pendulum-v1", tasks, groups, "task") == ["Pendulum-v1", "LQR1D-v0", "LQR2D-v0", "LQR4D-v0"]
     assert control.select("peers", control.ALGORITHM_NAMES, control.ALGORITHM_GROUPS, "algorithm") == ["SAC", "TD3", "ARS"]
-    # Every algorithm: the 8 classes, NDPG with 3 fixed σ_β, SPG and NSPG off-policy, and the 3 peers.
+    # Every algorithm: the 8 classes, NDPG with 3 fixed σ_β, SPG and NSPG on-policy, and the 3 peers.
     assert len(control.select("all", control.ALGORITHM_NAMES, control.ALGORITHM_GROUPS, "algorithm")) == 16
-    assert control.select("spg-adaptive", control.ALGORITHM_NAMES, control.ALGORITHM_GROUPS, "algorithm") == [
-        "SPG β=adaptive",
-        "NSPG β=adaptive",
+    assert control.select("spg-on-policy", control.ALGORITHM_NAMES, control.ALGORITHM_GROUPS, "algorithm") == [
+        "SPG σ_π=0.5",
+        "NSPG σ_π=0.5",
     ]
     assert control.select("fixed-std", control.ALGORITHM_NAMES, control.ALGORITHM_GROUPS, "algorithm") == list(
         control.FIXED_STD_VARIANTS
@@ -251,21 +251,21 @@ def test_the_held_out_study_plans_its_own_tasks_with_the_benchmarks_runs() -> No
             assert run.hyperparameters == {"policy_kwargs": control.LINEAR, **held_out.VARIANTS[run.algo]}
 
 
-def test_the_spg_variants_sample_off_policy_from_dpgs_default_exploration(tmp_path: Path) -> None:
+def test_the_spg_variants_sample_on_policy_from_a_fixed_sigma(tmp_path: Path) -> None:
     (default,) = control.plan(["ToyMDP-v0"], ["SPG"], 1, 0.05, 2, 2, 5)
-    (variant,) = control.plan(["ToyMDP-v0"], ["SPG β=adaptive"], 1, 0.05, 2, 2, 5)
+    (variant,) = control.plan(["ToyMDP-v0"], ["SPG σ_π=0.5"], 1, 0.05, 2, 2, 5)
     assert "behaviour_std" not in default.hyperparameters
-    assert variant.hyperparameters == {**default.hyperparameters, "behaviour_std": "adaptive"}
+    assert variant.hyperparameters == {**default.hyperparameters, "policy_std": 0.5, "behaviour_std": None}
     assert variant.library_digest == default.library_digest and variant.digest != default.digest
     result = control.main(
-        ["--quick", "--tasks", "ToyMDP-v0", "--algos", "SPG,SPG β=adaptive", "--seeds", "1", "--out", str(tmp_path)]
+        ["--quick", "--tasks", "ToyMDP-v0", "--algos", "SPG,SPG σ_π=0.5", "--seeds", "1", "--out", str(tmp_path)]
     )
     runs = json.loads((result["results_dir"] / "results.json").read_text())["runs"]
     default_run, variant_run = sorted(runs, key=lambda run: run["algo"] != "SPG")
     # The same seed and envs, another behaviour noise: other returns.
     assert default_run["final_returns"] != variant_run["final_returns"]
     report = (tmp_path / "BENCHMARKS.md").read_text()
-    assert "| SPG β=adaptive | 1 |" in report and 'defaults, `behaviour_std="adaptive"` (off-policy)' in report
+    assert "| SPG σ_π=0.5 | 1 |" in report and "defaults, `policy_std=0.5, behaviour_std=None` (on-policy)" in report
 
 
 def test_the_scale_check_sets_the_rescaled_returns_against_the_base_mdps_interval() -> None:

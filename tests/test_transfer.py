@@ -22,6 +22,7 @@ from sb3_dpg.common.exploration import (
 )
 from sb3_dpg.common.lstd import LSTDQCritic
 from sb3_dpg.common.step_rules import ActionGeometry, DirectionEstimate, TrustRegionStep, make_step_rule
+from sb3_dpg_envs.lqr import gain_of, optimal_gain, relative_gain_error
 from sb3_dpg_envs.wrappers import scale_reward, widen_action_box
 
 #: The control benchmark's LQR features: linear without a bias, a quadratic baseline without linear terms.
@@ -619,6 +620,32 @@ def test_correlated_noise_has_the_stationary_std_and_the_lag_one_correlation() -
 def test_off_policy_spg_with_correlated_noise_learns_finite_theta() -> None:
     model = SPG("ToyMDP-v0", behaviour_std=0.5, behaviour_std_kwargs=dict(correlation=0.8), seed=0)
     assert np.isfinite(model.learn(400).policy.theta).all() and np.any(model.policy.theta)
+
+
+def test_spgs_sigma_follows_the_exploration_and_its_own_white_noise_needs_no_weights(tmp_path) -> None:
+    model = SPG("ToyMDP-v0", seed=0).learn(400)  # 20 of the planned 20 trials: the adaptive rule's noise is white by now
+    assert model.policy_std is None and model.exploration.correlation == 0.0
+    assert model.policy.std == model.exploration.std == model.behaviour_scale
+    mean, actions = np.zeros((5, 1)), np.linspace(-0.3, 0.3, 5)[:, None]
+    assert model.policy.importance_weights(actions, mean, mean, model.behaviour_scale) is None  # β = π: ρ ≡ 1
+    model.save(tmp_path / "spg")
+    assert SPG.load(tmp_path / "spg").policy.std == model.policy.std
+
+
+def test_spg_sampling_from_pi_itself_needs_a_fixed_sigma() -> None:
+    with pytest.raises(ValueError, match=r"policy_std=None.*behaviour_std=None.*policy_std=0\.5"):
+        SPG("ToyMDP-v0", behaviour_std=None)
+    thesis = SPG("ToyMDP-v0", **SPG.thesis_settings)
+    assert thesis.exploration is None and thesis.behaviour_scale == thesis.policy.std == 0.5
+
+
+def test_spg_following_the_exploration_finds_the_lqr_gain_that_a_fixed_wide_sigma_misses() -> None:
+    optimum = optimal_gain(gym.make("LQR2D-v0").unwrapped, 0.99).gain
+    errors = [
+        relative_gain_error(gain_of(SPG("LQR2D-v0", policy_kwargs=LQR_FEATURES, seed=0, **kwargs).learn(15_000)), optimum)
+        for kwargs in ({}, dict(policy_std=0.5, behaviour_std=None))
+    ]
+    assert errors[0] < 0.02 < errors[1]
 
 
 def test_the_exploration_state_is_saved_with_the_model(tmp_path) -> None:

@@ -44,9 +44,8 @@ def test_sampled_hyperparams_build_a_working_model(algorithm: str) -> None:
     assert type(cls("ToyMDP-v0").step_rule) is type(make_step_rule(default_rule))
     assert kwargs["step_rule"] == default_rule
     assert set(kwargs["step_rule_kwargs"]) == set(STEP_RULE_SEARCH_SPACES[default_rule])
-    exploration = "policy_std" if "spg" in algorithm else "behaviour_std"
-    assert cls.gradient_estimator == ("stochastic" if "spg" in algorithm else "deterministic")
-    assert exploration in kwargs and kwargs["n_steps"] is None
+    # Every class's exploration is sampled; the SPG family's σ_π stays the class's (SPG's follows it).
+    assert kwargs["behaviour_std"] in EXPLORATION_RULES and "policy_std" not in kwargs and kwargs["n_steps"] is None
     model = zoo.load_config(algorithm, "ToyMDP-v0").make_model(seed=0, **kwargs)
     assert model.behaviour_scale > 0
     model.learn(40)

@@ -1,6 +1,7 @@
 # RL Baselines3 Zoo hyperparameters of sb3-dpg's NSPG (sb3_dpg.NSPG), one entry per env id.
 # Every constructor argument is spelled out. The learning rule is the same for every env -- the class's
-# defaults: the trust-region step in action space, a critic refitted on the last 10 trials with centred
+# defaults: the trust-region step in action space, data from the exploration DPG uses (behaviour_std:
+# adaptive, importance-weighted against π), a critic refitted on the last 10 trials with centred
 # rewards; only the features and the budgets differ.
 # The learning curve (the greedy discounted return) is the callback entry, as rl-zoo attaches callbacks.
 # Train with:  sb3-dpg zoo train --algo nspg --env <env id> -f logs
@@ -15,9 +16,9 @@ ToyMDP-v0:
   n_episodes: 1
   n_steps: null
   gamma: 0.99
-  behaviour_std: null
+  behaviour_std: adaptive
   behaviour_std_kwargs: null
-  policy_std: 0.5
+  policy_std: null  # follows the exploration's σ
   max_importance_weight: 10.0
   critic_ridge: 0.03
   critic_forgetting: 0.0
@@ -47,9 +48,9 @@ ToyMDPNoBlobs-v0:
   n_episodes: 1
   n_steps: null
   gamma: 0.99
-  behaviour_std: null
+  behaviour_std: adaptive
   behaviour_std_kwargs: null
-  policy_std: 0.5
+  policy_std: null  # follows the exploration's σ
   max_importance_weight: 10.0
   critic_ridge: 0.03
   critic_forgetting: 0.0
@@ -79,9 +80,9 @@ GridWorldMDP-v0:
   n_episodes: 1
   n_steps: null
   gamma: 0.99
-  behaviour_std: null
+  behaviour_std: adaptive
   behaviour_std_kwargs: null
-  policy_std: 0.5
+  policy_std: null  # follows the exploration's σ
   max_importance_weight: 10.0
   critic_ridge: 0.03
   critic_forgetting: 0.0
@@ -111,9 +112,9 @@ CartPoleMDP-v0:
   n_episodes: 1
   n_steps: null
   gamma: 0.99
-  behaviour_std: null
+  behaviour_std: adaptive
   behaviour_std_kwargs: null
-  policy_std: 0.5
+  policy_std: null  # follows the exploration's σ
   max_importance_weight: 10.0
   critic_ridge: 0.03
   critic_forgetting: 0.0
@@ -145,9 +146,9 @@ Pendulum-v1:
   n_episodes: 1
   n_steps: null
   gamma: 0.99
-  behaviour_std: null
+  behaviour_std: adaptive
   behaviour_std_kwargs: null
-  policy_std: 0.5
+  policy_std: null  # follows the exploration's σ
   max_importance_weight: 10.0
   critic_ridge: 0.03
   critic_forgetting: 0.0
@@ -178,7 +179,7 @@ MountainCarContinuous-v0:
   n_episodes: 1
   n_steps: null
   gamma: 0.99
-  behaviour_std: null
+  behaviour_std: adaptive
   behaviour_std_kwargs: null
   policy_std: 1.0
   max_importance_weight: 10.0

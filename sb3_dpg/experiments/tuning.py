@@ -117,15 +117,13 @@ def sample_params(trial: optuna.Trial, algorithm: str, step_rule: str | None = N
     if step_rule is None:
         step_rule = cls.default_step_rule
     params = sample_step_rule_params(trial, step_rule)
-    if cls.gradient_estimator == "stochastic":
-        params["policy_std"] = trial.suggest_float("policy_std", 0.1, 1.0)
-    else:
-        # The exploration rule and its keywords, from the registry and each rule's search space (its σ
-        # ranges start above 0: σ = 0 leaves DPG's compatible features at zero, so nothing is learned).
-        rule = trial.suggest_categorical("exploration", sorted(EXPLORATION_RULES))
-        params["exploration"] = rule
-        for name, (low, high, log) in EXPLORATION_RULES[rule].search_space.items():
-            params[f"{rule}.{name}"] = trial.suggest_float(f"{rule}.{name}", low, high, log=log)
+    # The exploration rule and its keywords, from the registry and each rule's search space (its σ ranges
+    # start above 0: σ = 0 leaves DPG's compatible features at zero, so nothing is learned). The SPG
+    # family's σ_π is left at the class's default: SPG's and NSPG's follows the exploration's σ.
+    rule = trial.suggest_categorical("exploration", sorted(EXPLORATION_RULES))
+    params["exploration"] = rule
+    for name, (low, high, log) in EXPLORATION_RULES[rule].search_space.items():
+        params[f"{rule}.{name}"] = trial.suggest_float(f"{rule}.{name}", low, high, log=log)
     params["critic_ridge"] = trial.suggest_float("critic_ridge", 1e-4, 1.0, log=True)
     # Refitting the last trials' data and carrying their statistics with forgetting exclude each other.
     params["critic_window"] = trial.suggest_categorical("critic_window", [1, 10])

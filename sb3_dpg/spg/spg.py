@@ -13,17 +13,25 @@ from sb3_dpg.spg.policies import LinearGaussianPolicy
 class SPG(LinearPolicyGradient):
     """
     Stochastic actor-critic for ``π_θ = N(μ_θ(s), σ_π² I)`` with an LSTD-Q critic on the score
-    features (Islam 2015, eq. 2.6-2.11). Off-policy from ``β = N(μ_θ(s), σ_β² I)`` with clipped
-    importance weights ``ρ = π/β`` (Degris, White & Sutton 2012); ``behaviour_std=None`` samples
-    from ``π`` itself (on-policy, ``ρ ≡ 1``). The gradient is ``g = F̂ w``.
+    features (Islam 2015, eq. 2.6-2.11). The data come from a behaviour policy ``β``, weighted by the
+    clipped importance ratio ``ρ = π/β`` (Degris, White & Sutton 2012). The gradient is ``g = F̂ w``.
+
+    By default ``β`` is the exploration the deterministic classes share (``behaviour_std="adaptive"``:
+    σ annealed from 0.4 to 0.1, correlated early, kept as wide as the critic's distance to its maximum
+    asks), and ``π``'s own ``σ_π`` follows it (``policy_std=None``): each trial, ``σ_π = σ_t``. Where the
+    noise is white, ``β = π`` and ``ρ ≡ 1``; the correlated noise of the first trials and the critic
+    window's older trials are weighted. A fixed ``σ_π`` (``policy_std=0.5``) with ``behaviour_std=None``
+    samples from ``π`` itself, as the thesis does (``thesis_settings``).
 
     :param policy: ``"LinearPolicy"`` (:class:`LinearGaussianPolicy`), or the env
     :param env: the environment or its id
     :param step_rule: the step rule (default ``"trust_region"``)
     :param step_rule_kwargs: its keyword arguments
     :param direction: ``"vanilla"`` (``d = g``) or ``"natural"`` (``d = w``)
-    :param policy_std: ``σ_π``, the target policy's fixed standard deviation
-    :param behaviour_std: ``σ_β > 0``, or ``None`` for on-policy sampling from ``π``
+    :param policy_std: ``σ_π``, the target policy's standard deviation: a number, fixed, or ``None``
+        (default) for the exploration's ``σ_t`` of each trial
+    :param behaviour_std: the behaviour policy's exploration: a rule's name (default ``"adaptive"``, see
+        :mod:`sb3_dpg.common.exploration`), a fixed ``σ_β > 0``, or ``None`` for on-policy sampling from ``π``
     :param max_importance_weight: ``ρ_max``
     :param critic_window: trials of data the critic refits for the current θ (importance-weighted
         against the behaviour policy each was collected with)
@@ -33,15 +41,21 @@ class SPG(LinearPolicyGradient):
         over the first 30 % of the run (``None``: ``gamma`` throughout)
     :param kwargs: see :class:`~sb3_dpg.common.base_class.LinearPolicyGradient`
 
-    The step rule and critic defaults are shared by every task (the trust-region step, a 10-trial
-    critic window, centred rewards); ``thesis_settings`` holds the thesis's (decay, forgetting 0.9).
+    The step rule, exploration and critic defaults are shared by every task (the trust-region step, the
+    adaptive exploration, a 10-trial critic window, centred rewards); ``thesis_settings`` holds the
+    thesis's (decay, on-policy sampling, forgetting 0.9).
     """
 
     policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {"LinearPolicy": LinearGaussianPolicy}
     gradient_estimator: ClassVar[str] = "stochastic"
     default_step_rule: ClassVar[str] = SHARED_DEFAULTS["step_rule"]
     default_decay: ClassVar[dict[str, float]] = {"a": 5.0, "b": 50.0}
-    thesis_settings: ClassVar[dict[str, Any]] = {"step_rule": "decay", **THESIS_CRITIC}
+    thesis_settings: ClassVar[dict[str, Any]] = {
+        "step_rule": "decay",
+        "policy_std": 0.5,
+        "behaviour_std": None,
+        **THESIS_CRITIC,
+    }
 
     def __init__(
         self,
@@ -50,8 +64,8 @@ class SPG(LinearPolicyGradient):
         step_rule: Any = default_step_rule,
         step_rule_kwargs: dict[str, Any] | None = None,
         direction: str = "vanilla",
-        policy_std: float = 0.5,
-        behaviour_std: Any = None,
+        policy_std: float | None = None,
+        behaviour_std: Any = SHARED_DEFAULTS["behaviour_std"],
         max_importance_weight: float = 10.0,
         critic_window: int = SHARED_DEFAULTS["critic_window"],
         critic_forgetting: float = SHARED_DEFAULTS["critic_forgetting"],
@@ -59,8 +73,13 @@ class SPG(LinearPolicyGradient):
         critic_gamma_start: float | None = SHARED_DEFAULTS["critic_gamma_start"],
         **kwargs: Any,
     ) -> None:
-        if not (isinstance(policy_std, (int, float)) and policy_std > 0):
-            raise ValueError(f"policy_std (σ_π) must be > 0, got {policy_std!r}")
+        if policy_std is None and behaviour_std is None:
+            raise ValueError(
+                "policy_std=None makes σ_π follow the exploration's σ, and behaviour_std=None samples from π: "
+                "give one of them (e.g. policy_std=0.5 to sample on-policy, or behaviour_std='adaptive')"
+            )
+        if policy_std is not None and not (isinstance(policy_std, (int, float)) and policy_std > 0):
+            raise ValueError(f"policy_std (σ_π) must be > 0 or None, got {policy_std!r}")
         numeric = isinstance(behaviour_std, (int, float)) and not isinstance(behaviour_std, bool)
         if numeric and not behaviour_std > 0:
             raise ValueError(
@@ -69,7 +88,7 @@ class SPG(LinearPolicyGradient):
             )
         if not (isinstance(max_importance_weight, (int, float)) and max_importance_weight > 0):
             raise ValueError(f"max_importance_weight must be > 0, got {max_importance_weight!r}")
-        self.policy_std = float(policy_std)
+        self.policy_std = None if policy_std is None else float(policy_std)
         self.max_importance_weight = float(max_importance_weight)
         super().__init__(
             policy,
@@ -89,10 +108,25 @@ class SPG(LinearPolicyGradient):
     def behaviour_scale(self) -> float:
         return self.policy_std if self.exploration is None else super().behaviour_scale
 
+    @property
+    def target_std(self) -> float:
+        """:return: ``σ_π`` of the coming trial: ``policy_std``, or the exploration's ``σ_t`` where that is ``None``"""
+        if self.policy_std is not None:
+            return self.policy_std
+        assert self.exploration is not None
+        return self.exploration.std
+
+    def train(self) -> None:
+        # The exploration moves on to the next trial's σ inside the update: π takes the σ the trial
+        # was collected with for the update, and the coming trial's after it (what a saved model rebuilds).
+        self.policy.std = self.target_std
+        super().train()
+        self.policy.std = self.target_std
+
     def _policy_kwargs(self) -> dict[str, Any]:
         return {
             **super()._policy_kwargs(),
-            "std": self.policy_std,
+            "std": self.target_std,
             "max_importance_weight": self.max_importance_weight,
         }
 
@@ -110,16 +144,26 @@ class NSPG(SPG):
 
 
 class ASPG(SPG):
-    """SPG with Matsubara's adaptive step ``(c/√t) g/(gᵀg)``. See :class:`SPG` for the parameters."""
+    """
+    SPG with Matsubara's adaptive step ``(c/√t) g/(gᵀg)``, and the thesis's on-policy sampling and
+    critic. See :class:`SPG` for the parameters.
+    """
 
     default_step_rule: ClassVar[str] = "adaptive"
-    thesis_settings: ClassVar[dict[str, Any]] = {"step_rule": "adaptive", **THESIS_CRITIC}
+    thesis_settings: ClassVar[dict[str, Any]] = {
+        "step_rule": "adaptive",
+        "policy_std": 0.5,
+        "behaviour_std": None,
+        **THESIS_CRITIC,
+    }
 
     def __init__(
         self,
         policy: Any = "LinearPolicy",
         env: Any = None,
         step_rule: Any = default_step_rule,
+        policy_std: float | None = 0.5,
+        behaviour_std: Any = None,
         critic_window: int = 1,
         critic_forgetting: float = 0.9,
         critic_reward_centering: bool = False,
@@ -130,6 +174,8 @@ class ASPG(SPG):
             policy,
             env,
             step_rule=step_rule,
+            policy_std=policy_std,
+            behaviour_std=behaviour_std,
             critic_window=critic_window,
             critic_forgetting=critic_forgetting,
             critic_reward_centering=critic_reward_centering,
