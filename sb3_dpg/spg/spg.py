@@ -84,7 +84,7 @@ class SPG(LinearPolicyGradient):
         if numeric and not behaviour_std > 0:
             raise ValueError(
                 f"SPG's behaviour_std must be > 0 (importance weights need a behaviour density), got {behaviour_std!r}; "
-                "use behaviour_std=None to sample on-policy from π"
+                "use behaviour_std=None with a policy_std to sample on-policy from π"
             )
         if not (isinstance(max_importance_weight, (int, float)) and max_importance_weight > 0):
             raise ValueError(f"max_importance_weight must be > 0, got {max_importance_weight!r}")
