@@ -47,6 +47,12 @@ The evidence behind the pieces of the shared learning rule, printed as tables.
    (the default) and 40 trials, without reward centring, on the LQR without its process noise, with white
    noise of a fixed σ = 0.1, 0.2 and 0.4 instead of the default exploration, and with the data collected at
    the gain 1.3 K* (the critic still evaluating K*, as a window of a learning run holds older θ's data).
+10. **SPG's σ_π** (``policy_std``): SPG and NSPG with their defaults, whose σ_π follows the exploration's
+   σ, and on-policy from a fixed σ_π = 0.5 (``policy_std=0.5, behaviour_std=None``, their default before and
+   the thesis's sampling), 10 seeds paired, at the control benchmark's budgets and features: the gain error on
+   the three LQRs, and the mean return over 20 deterministic episodes on the Toy MDP, the grid world,
+   MountainCarContinuous-v0, InvertedPendulum-v5, Swimmer-v5 and Pendulum-v1. ``benchmarks/held_out.py`` has
+   both on six more MuJoCo tasks.
 
 About 62 minutes on 2 cores (part 5 about 12, part 6 about 7, part 7 about 20, part 8 about 4, part 9
 about 1); needs the ``bench`` extra, as ``benchmarks/control.py`` does, whose task definitions (feature maps,
@@ -134,32 +140,36 @@ def toy_return(name: str, kwargs: dict[str, Any], seed: int) -> float:
     return float(np.mean(evaluation.discounted_returns))
 
 
-def lqr_gain_error(env_id: str, budget: int, kwargs: dict[str, Any], seed: int) -> float:
-    """:return: ``‖K - K*‖_F / ‖K*‖_F`` of NDPG after ``budget`` steps"""
+def lqr_gain_error(env_id: str, budget: int, kwargs: dict[str, Any], seed: int, algorithm: str = "NDPG") -> float:
+    """:return: ``‖K - K*‖_F / ‖K*‖_F`` of ``algorithm`` (a class name) after ``budget`` steps"""
     import gymnasium as gym
 
-    from sb3_dpg import NDPG
+    import sb3_dpg
     from sb3_dpg_envs.lqr import gain_of, optimal_gain, relative_gain_error
 
     kwargs = dict(kwargs)
-    model = NDPG(env_id, seed=seed, policy_kwargs=kwargs.pop("policy_kwargs", LQR_POLICY), **kwargs).learn(budget)
+    policy_kwargs = kwargs.pop("policy_kwargs", LQR_POLICY)
+    model = sb3_dpg.ALGORITHMS[algorithm](env_id, seed=seed, policy_kwargs=policy_kwargs, **kwargs).learn(budget)
     return relative_gain_error(gain_of(model), optimal_gain(gym.make(env_id).unwrapped, control.LQR_GAMMA).gain)
 
 
-def final_returns(env_id: str, budget: int, kwargs: dict[str, Any], seed: int, more_episodes: int = 0) -> list[float]:
+def final_returns(
+    env_id: str, budget: int, kwargs: dict[str, Any], seed: int, more_episodes: int = 0, algorithm: str = "NDPG"
+) -> list[float]:
     """
-    :return: NDPG's mean return over 20 deterministic episodes after ``budget`` steps (the benchmark's
-        features), and with ``more_episodes`` the mean over that many further episodes of the same policy
+    :return: the mean return of ``algorithm`` (a class name) over 20 deterministic episodes after ``budget``
+        steps (the benchmark's features), and with ``more_episodes`` the mean over that many further
+        episodes of the same policy
     """
     import gymnasium as gym
     from stable_baselines3.common.evaluation import evaluate_policy
     from stable_baselines3.common.monitor import Monitor
 
-    from sb3_dpg import NDPG
+    import sb3_dpg
 
     kwargs = dict(kwargs)
     policy_kwargs = {**control.TASKS[env_id].policy_kwargs, **kwargs.pop("policy_kwargs", {})}
-    model = NDPG(env_id, seed=seed, policy_kwargs=policy_kwargs, **kwargs).learn(budget)
+    model = sb3_dpg.ALGORITHMS[algorithm](env_id, seed=seed, policy_kwargs=policy_kwargs, **kwargs).learn(budget)
     env = Monitor(gym.make(env_id))
     env.reset(seed=10_000 + seed)
     means = [float(evaluate_policy(model, env, n_eval_episodes=20, deterministic=True)[0])]
@@ -367,6 +377,48 @@ def print_critic_error(pool: concurrent.futures.Executor) -> None:
         print(f"{label:<28} {100 * errors.mean():5.2f}%  ({listed})  max |t| {' '.join(f'{t:.1f}' for t in t_values)}")
 
 
+#: SPG's and NSPG's previous default, and the thesis's sampling: on-policy from a fixed σ_π.
+ON_POLICY = {"policy_std": 0.5, "behaviour_std": None}
+#: Part 10's tasks: the LQRs (gain error) and five more of the control benchmark, at its budgets and features.
+SPG_TASKS = (
+    "LQR1D-v0",
+    "LQR2D-v0",
+    "LQR4D-v0",
+    "ToyMDP-v0",
+    "GridWorldMDP-v0",
+    "MountainCarContinuous-v0",
+    "InvertedPendulum-v5",
+    "Swimmer-v5",
+    "Pendulum-v1",
+)
+
+
+def print_spg_sigma(pool: concurrent.futures.Executor, n_seeds: int = 10) -> None:
+    print(
+        f"10. SPG's σ_π: following the exploration (the default) or fixed at 0.5, on-policy; {n_seeds} seeds, paired, "
+        "the control benchmark's budgets and features: gain error % on the LQRs, else the mean return of 20 "
+        "deterministic episodes (mean ± 95 % CI, min / max)"
+    )
+    seeds = range(n_seeds)
+    for env_id in SPG_TASKS:
+        task = control.TASKS[env_id]
+        lqr = env_id.startswith("LQR")
+        for algorithm in ("SPG", "NSPG"):
+            values = {}
+            for kwargs, label in (({}, "follows"), (ON_POLICY, "σ_π=0.5")):
+                n = len(seeds)
+                if lqr:
+                    kwargs = {"policy_kwargs": task.policy_kwargs, **kwargs}
+                    runs = pool.map(lqr_gain_error, [env_id] * n, [task.budget] * n, [kwargs] * n, seeds, [algorithm] * n)
+                    values[label] = 100 * np.array(list(runs))
+                else:
+                    arguments = ([env_id] * n, [task.budget] * n, [kwargs] * n, seeds, [0] * n, [algorithm] * n)
+                    values[label] = np.array([means[0] for means in pool.map(final_returns, *arguments)])
+            cells = [f"{label} {_mean_and_ci(list(x))} ({x.min():.2f} / {x.max():.2f})" for label, x in values.items()]
+            difference = _mean_and_ci(list(values["follows"] - values["σ_π=0.5"]))
+            print(f"{env_id:<25} {algorithm:<5} " + "   ".join(cells) + f"   difference {difference}")
+
+
 def print_paired(
     pool: concurrent.futures.Executor,
     setting: str,
@@ -397,7 +449,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--seeds", type=int, default=6, help="seeds of parts 3 and 4 (part 1 runs 12, part 2 25)")
     parser.add_argument("--workers", type=int, default=2)
-    parser.add_argument("--parts", default="1,2,3,4,5,6,7,8,9", help="which tables to print, e.g. 1,3")
+    parser.add_argument("--parts", default="1,2,3,4,5,6,7,8,9,10", help="which tables to print, e.g. 1,3")
     args = parser.parse_args()
     parts = {int(part) for part in args.parts.split(",")}
     seeds = range(args.seeds)
@@ -412,6 +464,7 @@ def main() -> None:
             (7, lambda: print_critic_instruments(pool)),
             (8, lambda: print_baselines(pool)),
             (9, lambda: print_critic_error(pool)),
+            (10, lambda: print_spg_sigma(pool)),
         ):
             if part in parts:
                 table()
