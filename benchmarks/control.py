@@ -260,7 +260,9 @@ CHOSEN_ON = (
     "(parts 2, 3); Kesten's rule and the radius decay on Pendulum-v1 (part 4); the adaptive exploration on "
     "Swimmer-v5, MountainCarContinuous-v0 and InvertedPendulum-v5 (part 5); the critic's actions, instruments and "
     "baseline on LQR4D-v0, InvertedPendulum-v5, Swimmer-v5, MountainCarContinuous-v0, Pendulum-v1 and the 1-D and "
-    "2-D LQRs (parts 6-8)"
+    "2-D LQRs (parts 6-8); SPG's and NSPG's σ_π following the exploration on the three LQRs, ToyMDP-v0, "
+    "GridWorldMDP-v0, CartPoleMDP-v0, MountainCarContinuous-v0, InvertedPendulum-v5, Swimmer-v5 and Pendulum-v1 "
+    "(part 10)"
 )
 #: Learning-curve points after the one at step 0.
 CURVE_POINTS = 10

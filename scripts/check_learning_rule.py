@@ -50,13 +50,13 @@ The evidence behind the pieces of the shared learning rule, printed as tables.
 10. **SPG's σ_π** (``policy_std``): SPG and NSPG with their defaults, whose σ_π follows the exploration's
    σ, and on-policy from a fixed σ_π = 0.5 (``policy_std=0.5, behaviour_std=None``, their default before and
    the thesis's sampling), 10 seeds paired, at the control benchmark's budgets and features: the gain error on
-   the three LQRs, and the mean return over 20 deterministic episodes on the Toy MDP, the grid world,
-   MountainCarContinuous-v0, InvertedPendulum-v5, Swimmer-v5 and Pendulum-v1. ``benchmarks/held_out.py`` has
-   both on six more MuJoCo tasks.
+   the three LQRs, and the mean return over 20 deterministic episodes on the Toy MDP, the grid world, the
+   Cart Pole, MountainCarContinuous-v0, InvertedPendulum-v5, Swimmer-v5 and Pendulum-v1.
+   ``benchmarks/held_out.py`` has both on six more MuJoCo tasks.
 
-About 62 minutes on 2 cores (part 5 about 12, part 6 about 7, part 7 about 20, part 8 about 4, part 9
-about 1); needs the ``bench`` extra, as ``benchmarks/control.py`` does, whose task definitions (feature maps,
-the LQRs' γ) it reuses.
+About 70 minutes on 2 cores (part 5 about 12, part 6 about 7, part 7 about 20, part 8 about 4, part 9
+about 1, part 10 about 8); needs the ``bench`` extra, as ``benchmarks/control.py`` does, whose task
+definitions (feature maps, the LQRs' γ) it reuses.
 """
 
 from __future__ import annotations
@@ -386,6 +386,7 @@ SPG_TASKS = (
     "LQR4D-v0",
     "ToyMDP-v0",
     "GridWorldMDP-v0",
+    "CartPoleMDP-v0",
     "MountainCarContinuous-v0",
     "InvertedPendulum-v5",
     "Swimmer-v5",

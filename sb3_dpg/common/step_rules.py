@@ -509,9 +509,10 @@ class TrustRegionStep(StepRule):
         curvature is rarely concave, the Newton step seldom applies, and at a constant radius the
         policy keeps moving by ``ε`` a trial along the critic's noisy directions, and some runs wander off
         (NDPG on Pendulum-v1 with 13 × 13 angle RBF features, 100k steps, 6 seeds, the mean return of
-        200 episodes: -200 ± 72 with the decay alone, -305 ± 127 at a constant radius, one seed at
-        -591; -157 ± 4 with Kesten's rule too). The radii still sum to infinity (``Σ ε_t = ∞``,
-        Robbins & Monro 1951), so the policy can travel any distance. ``None``: no time decay
+        200 episodes: -232 ± 98 with the decay alone, one seed at -471, -189 ± 34 at a constant radius,
+        one seed at -271; -156 ± 4 with Kesten's rule too; ``docs/site/step_rules.md``). The radii still
+        sum to infinity (``Σ ε_t = ∞``, Robbins & Monro 1951), so the policy can travel any distance.
+        ``None``: no time decay
     :param reversal_decay: in the averaging phase, the reversals of the direction after which Kesten's rule
         has halved the radius (default 10), so that a policy the critic's noise moves back and forth stops
         wandering (see ``docs/site/step_rules.md`` for Pendulum-v1 with and without it). ``None`` disables it
