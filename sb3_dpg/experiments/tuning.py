@@ -4,9 +4,9 @@ Hyperparameter search with Optuna for any sb3-dpg algorithm, with several worker
 The samplers here are the ones :mod:`sb3_dpg.experiments.rl_zoo3_plugin` registers in rl_zoo3's
 ``HYPERPARAMS_SAMPLER``, so ``-optimize`` through rl-zoo and :func:`run_study` search the same space:
 the step rule's parameters (``a``, ``b`` of ``a/(t+b)``, Matsubara's ``c``, momentum, ...), the
-exploration (``σ_β`` for DPG, ``σ_π`` for SPG), the critic's ridge ``λ``, window and forgetting ``κ``, and
-the episodes per trial. The discount ``γ`` is not searched: it defines the objective, the greedy
-policy's discounted return (Islam 2015, §3.4).
+exploration (the behaviour's rule and its keywords, for every class; SPG's ``σ_π`` follows it), the
+critic's ridge ``λ``, window and forgetting ``κ``, and the episodes per trial. The discount ``γ`` is not
+searched: it defines the objective, the greedy policy's discounted return (Islam 2015, §3.4).
 
 A study lives in shared storage, so any number of worker processes can work on it at once: a
 ``.log`` path is an Optuna journal file (``JournalStorage(JournalFileBackend(path))``, safe for
