@@ -222,12 +222,16 @@ FIXED_STD_VARIANTS: dict[str, Variant] = {
     )
     for std in (0.1, 0.2, 0.4)
 }
-#: SPG and NSPG sampling on-policy from π with a fixed σ_π = 0.5, as the thesis does and as they did by default
-#: before σ_π followed the shared exploration: what following it changes, task by task.
+#: The thesis's sampling for the SPG family, on-policy from a fixed σ_π (0.5): SPG's and NSPG's default before
+#: their σ_π followed the shared exploration.
+SPG_ON_POLICY: dict[str, Any] = {
+    name: SB3_DPG_ALGORITHMS["SPG"].thesis_settings[name] for name in ("policy_std", "behaviour_std")
+}
+#: SPG and NSPG with :data:`SPG_ON_POLICY`: what following the exploration changes, task by task.
 ON_POLICY_VARIANTS: dict[str, Variant] = {
     f"{name} σ_π=0.5": Variant(
         name,
-        {"policy_std": 0.5, "behaviour_std": None},
+        SPG_ON_POLICY,
         "sb3-dpg defaults but on-policy from a fixed σ_π, TASKS features",
         "defaults, `policy_std=0.5, behaviour_std=None` (on-policy)",
     )

@@ -63,9 +63,9 @@ VARIANTS: dict[str, dict[str, Any]] = {
     "NDPG instruments=noise": {"critic_instruments": "noise"},
     "NDPG σ=0.4": {"behaviour_std": 0.4},
     "SPG": {},
-    "SPG σ_π=0.5": {"policy_std": 0.5, "behaviour_std": None},
+    "SPG σ_π=0.5": control.SPG_ON_POLICY,
     "NSPG": {},
-    "NSPG σ_π=0.5": {"policy_std": 0.5, "behaviour_std": None},
+    "NSPG σ_π=0.5": control.SPG_ON_POLICY,
 }
 RESULTS = Path(__file__).resolve().parent / "held_out_results"
 

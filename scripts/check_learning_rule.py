@@ -377,8 +377,6 @@ def print_critic_error(pool: concurrent.futures.Executor) -> None:
         print(f"{label:<28} {100 * errors.mean():5.2f}%  ({listed})  max |t| {' '.join(f'{t:.1f}' for t in t_values)}")
 
 
-#: SPG's and NSPG's previous default, and the thesis's sampling: on-policy from a fixed σ_π.
-ON_POLICY = {"policy_std": 0.5, "behaviour_std": None}
 #: Part 10's tasks: the LQRs (gain error) and five more of the control benchmark, at its budgets and features.
 SPG_TASKS = (
     "LQR1D-v0",
@@ -406,10 +404,9 @@ def print_spg_sigma(pool: concurrent.futures.Executor, n_seeds: int = 10) -> Non
         lqr = env_id.startswith("LQR")
         for algorithm in ("SPG", "NSPG"):
             values = {}
-            for kwargs, label in (({}, "follows"), (ON_POLICY, "σ_π=0.5")):
+            for kwargs, label in (({}, "follows"), (control.SPG_ON_POLICY, "σ_π=0.5")):
                 n = len(seeds)
-                if lqr:
-                    kwargs = {"policy_kwargs": task.policy_kwargs, **kwargs}
+                if lqr:  # lqr_gain_error's features are the benchmark's LQR features
                     runs = pool.map(lqr_gain_error, [env_id] * n, [task.budget] * n, [kwargs] * n, seeds, [algorithm] * n)
                     values[label] = 100 * np.array(list(runs))
                 else:
