@@ -716,9 +716,16 @@ TRUE_H = np.array([[-4.0, 1.0], [1.0, -1.5]])
 
 
 def _bandit_fit(
-    policy_class: type, weights: np.ndarray, hessian: np.ndarray, sigma: float, n_samples: int = 600, **policy_kwargs
+    policy_class: type,
+    weights: np.ndarray,
+    hessian: np.ndarray,
+    sigma: float,
+    n_samples: int = 600,
+    observation_scale: np.ndarray | float = 1.0,
+    **policy_kwargs,
 ):
     """
+    :param observation_scale: the states are uniform in ``±observation_scale`` (per dimension)
     :return: the policy (linear features of a 2-D state, ``len(hessian)`` actions) and its critic's fit on a
         bandit with ``Q = 2 + oᵀWφ + ½oᵀHo``, ``o = a - μ`` (no next state; the critic's small ridge is all
         that separates the fit from the truth)
@@ -735,7 +742,7 @@ def _bandit_fit(
         **{"value_features": "policy", **policy_kwargs},  # Q's baseline is the constant 2
     )
     rng = np.random.default_rng(0)
-    observations = rng.uniform(-1, 1, (n_samples, 2))
+    observations = observation_scale * rng.uniform(-1, 1, (n_samples, 2))
     phi = policy.feature_map(observations)
     mean = policy.mean_actions(phi)
     actions = mean + sigma * rng.standard_normal((n_samples, n_actions))
@@ -749,6 +756,24 @@ def _bandit_fit(
 def _two_action_fit(policy_class: type, sigma: float = 0.3, **policy_kwargs):
     """:return: :func:`_bandit_fit` with two actions, ``TRUE_W`` and ``TRUE_H``"""
     return _bandit_fit(policy_class, TRUE_W, TRUE_H, sigma, **policy_kwargs)
+
+
+@pytest.mark.parametrize("sigma", [0.5, 0.1])
+def test_spgs_critic_is_regularised_as_dpgs_whatever_its_sigma(sigma: float) -> None:
+    # The same bandit data, on-policy for a Gaussian π of σ_π = σ (ρ ≡ 1): the score (a - μ)/σ² ⊗ φ spans what
+    # DPG's (a - μ) ⊗ φ spans, so both critics must give the same ∇_aQ and H, the ridge included. The second
+    # state dimension is hardly excited, so its weight is the one the ridge holds: with the score's 1/σ² left
+    # in the fit, SPG's ridge was 1/σ⁴ weaker, and on Cart Pole such weights grew until the policy broke.
+    from sb3_dpg.dpg.policies import LinearDeterministicPolicy
+    from sb3_dpg.spg.policies import LinearGaussianPolicy
+
+    scale = np.array([1.0, 1e-3])
+    deterministic, dpg_fit = _bandit_fit(LinearDeterministicPolicy, TRUE_W, TRUE_H, sigma, observation_scale=scale)
+    gaussian, spg_fit = _bandit_fit(LinearGaussianPolicy, TRUE_W, TRUE_H, sigma, observation_scale=scale, std=sigma)
+    dpg_w = deterministic.action_gradient_weights(dpg_fit.compatible_weights)
+    assert np.all(np.abs(dpg_w[:, 1] - TRUE_W[:, 1]) > 0.1)  # the ridge does hold the hardly excited feature's weight
+    np.testing.assert_allclose(gaussian.action_gradient_weights(spg_fit.compatible_weights), dpg_w, rtol=1e-8)
+    np.testing.assert_allclose(spg_fit.curvature, dpg_fit.curvature, rtol=1e-8)
 
 
 def test_the_critic_estimates_the_hessian_of_q_in_the_actions() -> None:

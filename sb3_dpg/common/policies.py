@@ -267,6 +267,14 @@ class LinearPolicy(BasePolicy):
         hessian[np.triu_indices(self.action_dim)] = weights
         return hessian + np.triu(hessian, 1).T
 
+    @property
+    def compatible_scale(self) -> float:
+        """
+        :return: ``c`` with compatible features ``c (a - μ) ⊗ φ``: 1 for the deterministic policy's
+            ``∇_θμ (a - μ)``; the Gaussian policy's score has ``1/σ²``
+        """
+        return 1.0
+
     def action_gradient_weights(self, compatible_weights: np.ndarray) -> np.ndarray:
         """
         :param compatible_weights: the critic's ``w``
@@ -497,14 +505,18 @@ class LinearPolicy(BasePolicy):
         # The action features enter the fit in units of the offsets' RMS (about the behaviour σ), and their
         # weights are converted back: the same model of Q, but the ridge weighs the same whatever σ is. In
         # absolute units the features shrink with σ, and as σ anneals the ridge ends up holding the curvature.
-        # The critic's own weights (and the saved critic_weights) stay in these units; the fit returned
-        # has w and H in the policy's.
+        # The compatible block is divided by its own scale too: the Gaussian score's 1/σ² would otherwise
+        # make the ridge 1/σ⁴ weaker for SPG than for DPG, too weak to hold the weights of features the
+        # trial hardly excites (Cart Pole, σ_π = 0.1: θ's norm grew six-fold and the policy broke on a
+        # quarter of the seeds). The critic's own weights (and the saved critic_weights) stay in these
+        # units; the fit returned has w and H in the policy's.
         unit = math.sqrt(float(np.mean(offset * offset))) or 1.0
+        compatible_unit = unit * self.compatible_scale
         if instruments is not None:
             instrument_curvature = self.curvature_features(actions - instrument_mean)
-            instruments = np.concatenate([instruments / unit, instrument_curvature / unit**2], axis=1)
+            instruments = np.concatenate([instruments / compatible_unit, instrument_curvature / unit**2], axis=1)
         joint = self.critic.fit(
-            np.concatenate([compatible / unit, curvature_features / unit**2], axis=1),
+            np.concatenate([compatible / compatible_unit, curvature_features / unit**2], axis=1),
             psi,
             next_psi,
             rewards,
@@ -514,7 +526,7 @@ class LinearPolicy(BasePolicy):
         )
         fit = dataclasses.replace(
             joint,
-            compatible_weights=joint.compatible_weights[: self.n_params] / unit,
+            compatible_weights=joint.compatible_weights[: self.n_params] / compatible_unit,
             curvature=self.curvature_matrix(joint.compatible_weights[self.n_params :] / unit**2),
         )
         return fit, lambda: self.gradient(phi, compatible, fit.compatible_weights, rho)

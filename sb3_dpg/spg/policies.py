@@ -47,6 +47,10 @@ class LinearGaussianPolicy(LinearPolicy):
     def sample_target(self, mean: np.ndarray, rng: Any) -> np.ndarray:
         return mean + self.std * rng.standard_normal(mean.shape)
 
+    @property
+    def compatible_scale(self) -> float:
+        return 1.0 / self.std**2
+
     def compatible_features(self, phi: np.ndarray, actions: np.ndarray, mean: np.ndarray) -> np.ndarray:
         score = (actions - mean) / self.std**2
         return (score[:, :, None] * phi[:, None, :]).reshape(len(phi), self.n_params)
