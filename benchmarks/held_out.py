@@ -35,7 +35,7 @@ same result files, under ``benchmarks/held_out_results/``; a run whose file exis
   as in ``control.py``. SAC and TD3 are left out: at these budgets one run costs them minutes per task.
 
 It prints a table and writes it to ``benchmarks/held_out_results/SUMMARY.md``. About 25 minutes on 2
-cores at the default 5 seeds and 50k steps (the committed run: 19.3 minutes for its 240 sb3-dpg runs, ARS's
+cores at the default 5 seeds and 50k steps (the committed run: 20.3 minutes for its 240 sb3-dpg runs, ARS's
 30 runs stored from before); needs the ``bench`` extra.
 """
 
