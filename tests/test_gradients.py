@@ -248,7 +248,10 @@ def test_ndpg_trial_moves_along_natural_gradient(theta: tuple[float, float]) -> 
 @pytest.mark.parametrize("theta", E2E_THETAS)
 def test_spg_trial_moves_along_true_gradient(theta: tuple[float, float], behaviour_std: float | None) -> None:
     theta = np.array(theta)
-    direction = one_trial_direction(SPG, theta, policy_std=POLICY_STD, behaviour_std=behaviour_std)
+    # Off-policy, g = F̂w needs π's Fisher, so the samples are weighted (Degris et al. 2012's estimator).
+    direction = one_trial_direction(
+        SPG, theta, policy_std=POLICY_STD, behaviour_std=behaviour_std, importance_weighting=behaviour_std is not None
+    )
     assert_close_to(direction, expected_gradient(theta), rtol=0.1, atol=0.03)
 
 

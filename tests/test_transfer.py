@@ -632,6 +632,36 @@ def test_spgs_sigma_follows_the_exploration_and_its_own_white_noise_needs_no_wei
     assert SPG.load(tmp_path / "spg").policy.std == model.policy.std
 
 
+def test_spg_weights_its_samples_only_where_asked(tmp_path) -> None:
+    mean, actions, behaviour_mean = np.zeros((3, 1)), np.array([[-0.2], [0.0], [0.3]]), np.full((3, 1), 0.1)
+    default = SPG("ToyMDP-v0", seed=0)
+    assert not default.importance_weighting and not default.policy.importance_weighting
+    assert default.policy.importance_weights(actions, mean, behaviour_mean, 0.2) is None  # unweighted, off-policy too
+    weighted = SPG("ToyMDP-v0", importance_weighting=True, seed=0)
+    rho = weighted.policy.importance_weights(actions, mean, behaviour_mean, weighted.policy.std)
+    assert rho is not None and rho[0] > 1.0 > rho[2]  # π/β: β's mean is 0.1 above π's
+    assert SPG.thesis_settings["importance_weighting"] and SPG("ToyMDP-v0", **SPG.thesis_settings).policy.importance_weighting
+    weighted.save(tmp_path / "weighted")
+    assert SPG.load(tmp_path / "weighted").policy.importance_weighting
+    with pytest.raises(ValueError, match="importance_weighting must be True or False"):
+        SPG("ToyMDP-v0", importance_weighting="yes")
+
+
+def test_nspg_reaches_mountain_cars_flag_where_importance_weights_hold_it_back() -> None:
+    # Seed 0, 50k steps, the default 5 x 5 RBF map: with the weights the policy settles at a = 0 before the
+    # car has found the flag (the weights of the first trials' correlated noise and of the window's older
+    # trials are heavy-tailed); unweighted, as DPG's critic is, it reaches the flag.
+    from stable_baselines3.common.evaluation import evaluate_policy
+
+    from sb3_dpg import NSPG
+
+    returns = []
+    for weighting in (False, True):
+        model = NSPG("MountainCarContinuous-v0", importance_weighting=weighting, seed=0).learn(50_000)
+        returns.append(evaluate_policy(model, gym.make("MountainCarContinuous-v0"), n_eval_episodes=3)[0])
+    assert returns[0] > 90.0 > 10.0 > returns[1]
+
+
 def test_spg_sampling_from_pi_itself_needs_a_fixed_sigma() -> None:
     with pytest.raises(ValueError, match=r"policy_std=None.*behaviour_std=None.*policy_std=0\.5"):
         SPG("ToyMDP-v0", behaviour_std=None)

@@ -20,6 +20,7 @@ ToyMDP-v0:
   behaviour_std_kwargs: null
   policy_std: 0.5
   max_importance_weight: 10.0
+  importance_weighting: true
   critic_ridge: 0.03
   critic_forgetting: 0.9
   critic_window: 1
@@ -53,6 +54,7 @@ ToyMDPNoBlobs-v0:
   behaviour_std_kwargs: null
   policy_std: 0.5
   max_importance_weight: 10.0
+  importance_weighting: true
   critic_ridge: 0.03
   critic_forgetting: 0.9
   critic_window: 1
@@ -86,6 +88,7 @@ GridWorldMDP-v0:
   behaviour_std_kwargs: null
   policy_std: 0.5
   max_importance_weight: 10.0
+  importance_weighting: true
   critic_ridge: 0.03
   critic_forgetting: 0.9
   critic_window: 1
@@ -120,6 +123,7 @@ CartPoleMDP-v0:
   behaviour_std_kwargs: null
   policy_std: 0.5
   max_importance_weight: 10.0
+  importance_weighting: true
   critic_ridge: 0.03
   critic_forgetting: 0.9
   critic_window: 1
@@ -157,6 +161,7 @@ Pendulum-v1:
   behaviour_std_kwargs: null
   policy_std: 0.5
   max_importance_weight: 10.0
+  importance_weighting: true
   critic_ridge: 0.03
   critic_forgetting: 0.9
   critic_window: 1
@@ -193,6 +198,7 @@ MountainCarContinuous-v0:
   behaviour_std_kwargs: null
   policy_std: 1.0
   max_importance_weight: 10.0
+  importance_weighting: true
   critic_ridge: 0.03
   critic_forgetting: 0.9
   critic_window: 1

@@ -1,7 +1,7 @@
 # RL Baselines3 Zoo hyperparameters of sb3-dpg's NSPG (sb3_dpg.NSPG), one entry per env id.
 # Every constructor argument is spelled out. The learning rule is the same for every env -- the class's
 # defaults: the trust-region step in action space, data from the exploration DPG uses (behaviour_std:
-# adaptive, importance-weighted against π), a critic refitted on the last 10 trials with centred
+# adaptive; σ_π follows it, samples unweighted), a critic refitted on the last 10 trials with centred
 # rewards; only the features and the budgets differ.
 # The learning curve (the greedy discounted return) is the callback entry, as rl-zoo attaches callbacks.
 # Train with:  sb3-dpg zoo train --algo nspg --env <env id> -f logs
@@ -20,6 +20,7 @@ ToyMDP-v0:
   behaviour_std_kwargs: null
   policy_std: null  # follows the exploration's σ
   max_importance_weight: 10.0
+  importance_weighting: false  # the critic fits the samples unweighted, as DPG's does
   critic_ridge: 0.03
   critic_forgetting: 0.0
   critic_recursive: false
@@ -52,6 +53,7 @@ ToyMDPNoBlobs-v0:
   behaviour_std_kwargs: null
   policy_std: null  # follows the exploration's σ
   max_importance_weight: 10.0
+  importance_weighting: false  # the critic fits the samples unweighted, as DPG's does
   critic_ridge: 0.03
   critic_forgetting: 0.0
   critic_recursive: false
@@ -84,6 +86,7 @@ GridWorldMDP-v0:
   behaviour_std_kwargs: null
   policy_std: null  # follows the exploration's σ
   max_importance_weight: 10.0
+  importance_weighting: false  # the critic fits the samples unweighted, as DPG's does
   critic_ridge: 0.03
   critic_forgetting: 0.0
   critic_recursive: false
@@ -116,6 +119,7 @@ CartPoleMDP-v0:
   behaviour_std_kwargs: null
   policy_std: null  # follows the exploration's σ
   max_importance_weight: 10.0
+  importance_weighting: false  # the critic fits the samples unweighted, as DPG's does
   critic_ridge: 0.03
   critic_forgetting: 0.0
   critic_recursive: false
@@ -150,6 +154,7 @@ Pendulum-v1:
   behaviour_std_kwargs: null
   policy_std: null  # follows the exploration's σ
   max_importance_weight: 10.0
+  importance_weighting: false  # the critic fits the samples unweighted, as DPG's does
   critic_ridge: 0.03
   critic_forgetting: 0.0
   critic_recursive: false
@@ -183,6 +188,7 @@ MountainCarContinuous-v0:
   behaviour_std_kwargs: null
   policy_std: 1.0
   max_importance_weight: 10.0
+  importance_weighting: false  # the critic fits the samples unweighted, as DPG's does
   critic_ridge: 0.03
   critic_forgetting: 0.0
   critic_recursive: false

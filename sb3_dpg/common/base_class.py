@@ -208,6 +208,8 @@ def _legacy_attributes(path: str | pathlib.Path | io.BufferedIOBase) -> dict[str
         legacy.update(critic_actions="behaviour")
     if "critic_instruments" not in data:
         legacy.update(critic_instruments="features")
+    if "max_importance_weight" in data and "importance_weighting" not in data:
+        legacy.update(importance_weighting=True)  # an SPG saved while every sample was weighted
     if "exploration" not in data:
         behaviour_std = data.get("behaviour_std")
         exploration = None if behaviour_std is None else make_exploration(behaviour_std)

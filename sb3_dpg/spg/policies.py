@@ -23,6 +23,8 @@ class LinearGaussianPolicy(LinearPolicy):
     :param lr_schedule: unused (SB3 signature)
     :param std: ``σ``, the policy's standard deviation, > 0
     :param max_importance_weight: ``ρ_max``, the clip on importance weights
+    :param importance_weighting: weight the critic's samples (and those of the Fisher estimate) by ``ρ``;
+        ``False`` fits them as they come, as DPG's critic does
     :param kwargs: see :class:`~sb3_dpg.common.policies.LinearPolicy`
     """
 
@@ -33,6 +35,7 @@ class LinearGaussianPolicy(LinearPolicy):
         lr_schedule: Any = None,
         std: float = 0.5,
         max_importance_weight: float = 10.0,
+        importance_weighting: bool = True,
         **kwargs: Any,
     ) -> None:
         if not (np.isfinite(std) and std > 0):
@@ -42,7 +45,10 @@ class LinearGaussianPolicy(LinearPolicy):
         super().__init__(observation_space, action_space, lr_schedule, **kwargs)
         self.std = float(std)
         self.max_importance_weight = float(max_importance_weight)
-        self._constructor_kwargs.update(std=std, max_importance_weight=max_importance_weight)
+        self.importance_weighting = bool(importance_weighting)
+        self._constructor_kwargs.update(
+            std=std, max_importance_weight=max_importance_weight, importance_weighting=self.importance_weighting
+        )
 
     def sample_target(self, mean: np.ndarray, rng: Any) -> np.ndarray:
         return mean + self.std * rng.standard_normal(mean.shape)
@@ -70,6 +76,8 @@ class LinearGaussianPolicy(LinearPolicy):
     def importance_weights(
         self, actions: np.ndarray, mean: np.ndarray, behaviour_mean: np.ndarray, behaviour_std: float | np.ndarray
     ) -> np.ndarray | None:
+        if not self.importance_weighting:
+            return None
         if np.ndim(behaviour_std) == 0 and behaviour_std == self.std and np.array_equal(mean, behaviour_mean):
             return None  # on-policy: ρ ≡ 1
         # One σ_β per row where the data come from behaviour policies of several trials.

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from typing import Any, ClassVar
 
+import numpy as np
 from stable_baselines3.common.policies import BasePolicy
 
 from sb3_dpg.common.base_class import SHARED_DEFAULTS, THESIS_CRITIC, LinearPolicyGradient
@@ -13,15 +14,17 @@ from sb3_dpg.spg.policies import LinearGaussianPolicy
 class SPG(LinearPolicyGradient):
     """
     Stochastic actor-critic for ``π_θ = N(μ_θ(s), σ_π² I)`` with an LSTD-Q critic on the score
-    features (Islam 2015, eq. 2.6-2.11). The data come from a behaviour policy ``β``, weighted by the
-    clipped importance ratio ``ρ = π/β`` (Degris, White & Sutton 2012). The gradient is ``g = F̂ w``.
+    features (Islam 2015, eq. 2.6-2.11). The data come from a behaviour policy ``β``; with
+    ``importance_weighting`` they are weighted by the clipped importance ratio ``ρ = π/β`` (Degris, White
+    & Sutton 2012). The gradient is ``g = F̂ w``.
 
     By default ``β`` is the exploration the deterministic classes share (``behaviour_std="adaptive"``:
     σ annealed from 0.4 to 0.1, correlated early, kept as wide as the critic's distance to its maximum
     asks), and ``π``'s own ``σ_π`` follows it (``policy_std=None``): each trial, ``σ_π = σ_t``. Where the
-    noise is white, ``β = π`` and ``ρ ≡ 1``; the correlated noise of the first trials and the critic
-    window's older trials are weighted. A fixed ``σ_π`` (``policy_std=0.5``) with ``behaviour_std=None``
-    samples from ``π`` itself, as the thesis does (``thesis_settings``).
+    noise is white, ``β = π``. The samples are not weighted by default (``importance_weighting=False``),
+    as DPG's are not: the first trials' correlated noise and the critic window's older trials then enter
+    the fit as they come. A fixed ``σ_π`` (``policy_std=0.5``) with ``behaviour_std=None`` samples from
+    ``π`` itself, as the thesis does (``thesis_settings``).
 
     :param policy: ``"LinearPolicy"`` (:class:`LinearGaussianPolicy`), or the env
     :param env: the environment or its id
@@ -33,6 +36,17 @@ class SPG(LinearPolicyGradient):
     :param behaviour_std: the behaviour policy's exploration: a rule's name (default ``"adaptive"``, see
         :mod:`sb3_dpg.common.exploration`), a fixed ``σ_β > 0``, or ``None`` for on-policy sampling from ``π``
     :param max_importance_weight: ``ρ_max``
+    :param importance_weighting: weight the critic's samples by ``ρ`` (the thesis's off-policy actor-critic,
+        ``thesis_settings``, where on-policy sampling makes every ``ρ`` 1). Off by default, as DPG's critic
+        has no weights: the trust-region step gives the critic a quadratic model of ``Q`` along the actions,
+        whose slope at ``μ`` is the gradient whatever the actions' distribution around it, while the weights
+        of the window's older trials (another θ and σ) and of the first trials' correlated noise (whose
+        conditional σ is ``√(1 - ρ²)`` of π's, so ``π/β`` has infinite variance once that is below ``1/√2``)
+        are heavy-tailed. MountainCarContinuous-v0 (50k steps, 10 seeds): NSPG reaches the flag on every seed
+        without them (94.6 ± 0.2), on 6 with them (56.7 ± 30.2); ``docs/site/algorithms/spg.md``. Unweighted
+        data from a ``β`` wider than ``π`` give ``F̂`` the behaviour's scale, which the trust region does not
+        read; with a step rule that reads ``g``'s length (``"decay"``, ``"adaptive"``) and a fixed
+        ``behaviour_std`` other than ``σ_π``, set it ``True``
     :param critic_window: trials of data the critic refits for the current θ (importance-weighted
         against the behaviour policy each was collected with)
     :param critic_forgetting: forgetting factor of the carried critic statistics (with a window of 1)
@@ -54,6 +68,7 @@ class SPG(LinearPolicyGradient):
         "step_rule": "decay",
         "policy_std": 0.5,
         "behaviour_std": None,
+        "importance_weighting": True,
         **THESIS_CRITIC,
     }
 
@@ -67,6 +82,7 @@ class SPG(LinearPolicyGradient):
         policy_std: float | None = None,
         behaviour_std: Any = SHARED_DEFAULTS["behaviour_std"],
         max_importance_weight: float = 10.0,
+        importance_weighting: bool = False,
         critic_window: int = SHARED_DEFAULTS["critic_window"],
         critic_forgetting: float = SHARED_DEFAULTS["critic_forgetting"],
         critic_reward_centering: bool = SHARED_DEFAULTS["critic_reward_centering"],
@@ -88,8 +104,11 @@ class SPG(LinearPolicyGradient):
             )
         if not (isinstance(max_importance_weight, (int, float)) and max_importance_weight > 0):
             raise ValueError(f"max_importance_weight must be > 0, got {max_importance_weight!r}")
+        if not isinstance(importance_weighting, (bool, np.bool_)):
+            raise ValueError(f"importance_weighting must be True or False, got {importance_weighting!r}")
         self.policy_std = None if policy_std is None else float(policy_std)
         self.max_importance_weight = float(max_importance_weight)
+        self.importance_weighting = bool(importance_weighting)
         super().__init__(
             policy,
             env,
@@ -128,6 +147,7 @@ class SPG(LinearPolicyGradient):
             **super()._policy_kwargs(),
             "std": self.target_std,
             "max_importance_weight": self.max_importance_weight,
+            "importance_weighting": self.importance_weighting,
         }
 
 
@@ -154,6 +174,7 @@ class ASPG(SPG):
         "step_rule": "adaptive",
         "policy_std": 0.5,
         "behaviour_std": None,
+        "importance_weighting": True,
         **THESIS_CRITIC,
     }
 
@@ -164,6 +185,7 @@ class ASPG(SPG):
         step_rule: Any = default_step_rule,
         policy_std: float | None = 0.5,
         behaviour_std: Any = None,
+        importance_weighting: bool = True,
         critic_window: int = 1,
         critic_forgetting: float = 0.9,
         critic_reward_centering: bool = False,
@@ -176,6 +198,7 @@ class ASPG(SPG):
             step_rule=step_rule,
             policy_std=policy_std,
             behaviour_std=behaviour_std,
+            importance_weighting=importance_weighting,
             critic_window=critic_window,
             critic_forgetting=critic_forgetting,
             critic_reward_centering=critic_reward_centering,
