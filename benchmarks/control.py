@@ -266,7 +266,7 @@ CHOSEN_ON = (
     "baseline on LQR4D-v0, InvertedPendulum-v5, Swimmer-v5, MountainCarContinuous-v0, Pendulum-v1 and the 1-D and "
     "2-D LQRs (parts 6-8); SPG's and NSPG's σ_π following the exploration on the three LQRs, ToyMDP-v0, "
     "GridWorldMDP-v0, CartPoleMDP-v0, MountainCarContinuous-v0, InvertedPendulum-v5, Swimmer-v5 and Pendulum-v1 "
-    "(part 10)"
+    "(part 10), and their samples fitted unweighted on the same tasks (part 11)"
 )
 #: Learning-curve points after the one at step 0.
 CURVE_POINTS = 10

@@ -13,7 +13,9 @@ rows show what the choice changed. The critic's value of a terminal state under 
 fix of a derivation, not a choice among settings, but it was measured on this study's three tasks that
 terminate (InvertedDoublePendulum, Hopper, Walker2d; with InvertedPendulum and MountainCar) before it was
 committed. SPG's and NSPG's σ_π following the exploration was compared on these six tasks with the
-on-policy fixed σ_π it replaced before it became their default (the ``… σ_π=0.5`` rows). The feature map
+on-policy fixed σ_π it replaced before it became their default (the ``… σ_π=0.5`` rows). The SPG
+family's two later critic fixes (its score fitted in DPG's units; its samples unweighted) were chosen on
+the control benchmark's tasks and committed before this study measured them. The feature map
 is the one the benchmark gives Swimmer: linear features of the raw observation, with their default
 baseline.
 
@@ -35,7 +37,7 @@ same result files, under ``benchmarks/held_out_results/``; a run whose file exis
   as in ``control.py``. SAC and TD3 are left out: at these budgets one run costs them minutes per task.
 
 It prints a table and writes it to ``benchmarks/held_out_results/SUMMARY.md``. About 25 minutes on 2
-cores at the default 5 seeds and 50k steps (the committed run: 20.3 minutes for its 240 sb3-dpg runs, ARS's
+cores at the default 5 seeds and 50k steps (the committed run: 21.8 minutes for its 240 sb3-dpg runs, ARS's
 30 runs stored from before); needs the ``bench`` extra.
 """
 
@@ -149,7 +151,8 @@ def main() -> None:
         "tasks, the terminal-state value of the critic was measured on the three that terminate before it was "
         "committed, and SPG's and NSPG's σ_π following the exploration was compared on them with the fixed σ_π "
         "it replaced before it became their default (`benchmarks/held_out.py`'s docstring); no other setting was "
-        "chosen on them."
+        "chosen on them (the SPG family's critic in DPG's units and its unweighted samples were committed before "
+        "this study measured them)."
     )
     RESULTS.mkdir(parents=True, exist_ok=True)
     (RESULTS / "SUMMARY.md").write_text(f"# sb3-dpg on tasks outside the control benchmark\n\n{header}\n\n{text}\n")

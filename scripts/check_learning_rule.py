@@ -53,9 +53,12 @@ The evidence behind the pieces of the shared learning rule, printed as tables.
    the three LQRs, and the mean return over 20 deterministic episodes on the Toy MDP, the grid world, the
    Cart Pole, MountainCarContinuous-v0, InvertedPendulum-v5, Swimmer-v5 and Pendulum-v1.
    ``benchmarks/held_out.py`` has both on six more MuJoCo tasks.
+11. **SPG's importance weights** (``importance_weighting``): SPG and NSPG with their defaults, whose samples
+   the critic fits unweighted, and with every sample weighted by the clipped ``ρ = π/β`` (Degris et al.
+   2012; their default before), 10 seeds paired, on part 10's tasks.
 
-About 70 minutes on 2 cores (part 5 about 12, part 6 about 7, part 7 about 20, part 8 about 4, part 9
-about 1, part 10 about 8); needs the ``bench`` extra, as ``benchmarks/control.py`` does, whose task
+About 80 minutes on 2 cores (part 5 about 12, part 6 about 7, part 7 about 20, part 8 about 4, part 9
+about 1, parts 10 and 11 about 8 each); needs the ``bench`` extra, as ``benchmarks/control.py`` does, whose task
 definitions (feature maps, the LQRs' γ) it reuses.
 """
 
@@ -398,13 +401,29 @@ def print_spg_sigma(pool: concurrent.futures.Executor, n_seeds: int = 10) -> Non
         "the control benchmark's budgets and features: gain error % on the LQRs, else the mean return of 20 "
         "deterministic episodes (mean ± 95 % CI, min / max)"
     )
+    print_spg_paired(pool, (({}, "follows"), (control.SPG_ON_POLICY, "σ_π=0.5")), n_seeds)
+
+
+def print_spg_weights(pool: concurrent.futures.Executor, n_seeds: int = 10) -> None:
+    print(
+        f"11. SPG's importance weights: the samples unweighted (the default) or weighted by ρ = π/β; {n_seeds} seeds, "
+        "paired, the control benchmark's budgets and features: gain error % on the LQRs, else the mean return of 20 "
+        "deterministic episodes (mean ± 95 % CI, min / max)"
+    )
+    print_spg_paired(pool, (({}, "unweighted"), ({"importance_weighting": True}, "weighted")), n_seeds)
+
+
+def print_spg_paired(
+    pool: concurrent.futures.Executor, variants: tuple[tuple[dict[str, Any], str], ...], n_seeds: int
+) -> None:
+    """Print SPG's and NSPG's results on :data:`SPG_TASKS` with each of two settings, and their difference paired by seed."""
     seeds = range(n_seeds)
     for env_id in SPG_TASKS:
         task = control.TASKS[env_id]
         lqr = env_id.startswith("LQR")
         for algorithm in ("SPG", "NSPG"):
             values = {}
-            for kwargs, label in (({}, "follows"), (control.SPG_ON_POLICY, "σ_π=0.5")):
+            for kwargs, label in variants:
                 n = len(seeds)
                 if lqr:  # lqr_gain_error's features are the benchmark's LQR features
                     runs = pool.map(lqr_gain_error, [env_id] * n, [task.budget] * n, [kwargs] * n, seeds, [algorithm] * n)
@@ -413,7 +432,8 @@ def print_spg_sigma(pool: concurrent.futures.Executor, n_seeds: int = 10) -> Non
                     arguments = ([env_id] * n, [task.budget] * n, [kwargs] * n, seeds, [0] * n, [algorithm] * n)
                     values[label] = np.array([means[0] for means in pool.map(final_returns, *arguments)])
             cells = [f"{label} {_mean_and_ci(list(x))} ({x.min():.2f} / {x.max():.2f})" for label, x in values.items()]
-            difference = _mean_and_ci(list(values["follows"] - values["σ_π=0.5"]))
+            first, second = (label for _, label in variants)
+            difference = _mean_and_ci(list(values[first] - values[second]))
             print(f"{env_id:<25} {algorithm:<5} " + "   ".join(cells) + f"   difference {difference}")
 
 
@@ -447,7 +467,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--seeds", type=int, default=6, help="seeds of parts 3 and 4 (part 1 runs 12, part 2 25)")
     parser.add_argument("--workers", type=int, default=2)
-    parser.add_argument("--parts", default="1,2,3,4,5,6,7,8,9,10", help="which tables to print, e.g. 1,3")
+    parser.add_argument("--parts", default="1,2,3,4,5,6,7,8,9,10,11", help="which tables to print, e.g. 1,3")
     args = parser.parse_args()
     parts = {int(part) for part in args.parts.split(",")}
     seeds = range(args.seeds)
@@ -463,6 +483,7 @@ def main() -> None:
             (8, lambda: print_baselines(pool)),
             (9, lambda: print_critic_error(pool)),
             (10, lambda: print_spg_sigma(pool)),
+            (11, lambda: print_spg_weights(pool)),
         ):
             if part in parts:
                 table()
