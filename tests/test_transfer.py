@@ -652,13 +652,14 @@ def test_nspg_reaches_mountain_cars_flag_where_importance_weights_hold_it_back()
     # car has found the flag (the weights of the first trials' correlated noise and of the window's older
     # trials are heavy-tailed); unweighted, as DPG's critic is, it reaches the flag.
     from stable_baselines3.common.evaluation import evaluate_policy
+    from stable_baselines3.common.monitor import Monitor
 
     from sb3_dpg import NSPG
 
     returns = []
     for weighting in (False, True):
         model = NSPG("MountainCarContinuous-v0", importance_weighting=weighting, seed=0).learn(50_000)
-        returns.append(evaluate_policy(model, gym.make("MountainCarContinuous-v0"), n_eval_episodes=3)[0])
+        returns.append(evaluate_policy(model, Monitor(gym.make("MountainCarContinuous-v0")), n_eval_episodes=3)[0])
     assert returns[0] > 90.0 > 10.0 > returns[1]
 
 
