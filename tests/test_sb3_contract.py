@@ -356,8 +356,11 @@ def test_sb3_evaluate_policy_agrees_with_greedy_evaluation() -> None:
     assert "mean_reward" in greedy
     standard_error = math.sqrt(np.var(rewards) / 100 + np.var(rewards) / 200)
     assert np.mean(rewards) == pytest.approx(greedy["mean_reward"], abs=4 * standard_error + 1e-9)
-    mean_reward, std_reward = evaluate_policy(model, Monitor(gym.make(TOY)), n_eval_episodes=3)
-    # A Monitor-wrapped env without a VecEnv works too: 3 episodes of the same policy, within 4 standard errors.
+    # A Monitor-wrapped env without a VecEnv works too: 3 episodes of the same policy, within 4 standard errors
+    # (the env seeded, as above: unseeded, the test drew new episodes on every run).
+    single = Monitor(gym.make(TOY))
+    single.reset(seed=2)
+    mean_reward, std_reward = evaluate_policy(model, single, n_eval_episodes=3)
     assert std_reward > 0.0 and mean_reward == pytest.approx(np.mean(rewards), abs=4 * np.std(rewards) / math.sqrt(3))
 
 

@@ -659,7 +659,9 @@ def test_nspg_reaches_mountain_cars_flag_where_importance_weights_hold_it_back()
     returns = []
     for weighting in (False, True):
         model = NSPG("MountainCarContinuous-v0", importance_weighting=weighting, seed=0).learn(50_000)
-        returns.append(evaluate_policy(model, Monitor(gym.make("MountainCarContinuous-v0")), n_eval_episodes=3)[0])
+        env = Monitor(gym.make("MountainCarContinuous-v0"))
+        env.reset(seed=1)
+        returns.append(evaluate_policy(model, env, n_eval_episodes=3)[0])
     assert returns[0] > 90.0 > 10.0 > returns[1]
 
 
