@@ -417,15 +417,13 @@ def print_spg_paired(
     pool: concurrent.futures.Executor, variants: tuple[tuple[dict[str, Any], str], ...], n_seeds: int
 ) -> None:
     """Print SPG's and NSPG's results on :data:`SPG_TASKS` with each of two settings, and their difference paired by seed."""
-    seeds = range(n_seeds)
+    seeds, n = range(n_seeds), n_seeds
     for env_id in SPG_TASKS:
         task = control.TASKS[env_id]
-        lqr = env_id.startswith("LQR")
         for algorithm in ("SPG", "NSPG"):
             values = {}
             for kwargs, label in variants:
-                n = len(seeds)
-                if lqr:  # lqr_gain_error's features are the benchmark's LQR features
+                if task.group == "lqr":  # lqr_gain_error's features are the benchmark's LQR features
                     runs = pool.map(lqr_gain_error, [env_id] * n, [task.budget] * n, [kwargs] * n, seeds, [algorithm] * n)
                     values[label] = 100 * np.array(list(runs))
                 else:

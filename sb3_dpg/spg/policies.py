@@ -15,7 +15,7 @@ class LinearGaussianPolicy(LinearPolicy):
     ``π_θ(a|s) = N(Θᵀφ(s), σ² I)`` (Islam 2015, eq. 3.1); ``σ`` is not a learned parameter (SPG sets it
     each trial where it follows the exploration, ``policy_std=None``). Its compatible
     features are the score ``∇_θ log π_θ(a|s) = ((a - μ_θ(s)) / σ²) ⊗ φ(s)``; the gradient is
-    ``g = F̂ w`` with the importance-weighted Fisher estimate ``F̂ = (1/T) Σ ρ ψ_π ψ_πᵀ``, whose
+    ``g = F̂ w`` with the Fisher estimate ``F̂ = (1/T) Σ ρ ψ_π ψ_πᵀ`` (``ρ ≡ 1`` unweighted), whose
     natural direction is ``w`` (eq. 2.27-2.30).
 
     :param observation_space: a flat Box

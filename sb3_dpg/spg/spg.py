@@ -47,8 +47,8 @@ class SPG(LinearPolicyGradient):
         data from a ``β`` wider than ``π`` give ``F̂`` the behaviour's scale, which the trust region does not
         read; with a step rule that reads ``g``'s length (``"decay"``, ``"adaptive"``) and a fixed
         ``behaviour_std`` other than ``σ_π``, set it ``True``
-    :param critic_window: trials of data the critic refits for the current θ (importance-weighted
-        against the behaviour policy each was collected with)
+    :param critic_window: trials of data the critic refits for the current θ (with ``importance_weighting``,
+        weighted against the behaviour policy each was collected with)
     :param critic_forgetting: forgetting factor of the carried critic statistics (with a window of 1)
     :param critic_reward_centering: fit the critic to centred rewards
     :param critic_gamma_start: the critic's first discount, from which its horizon grows to ``gamma``'s
