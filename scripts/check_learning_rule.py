@@ -56,10 +56,15 @@ The evidence behind the pieces of the shared learning rule, printed as tables.
 11. **SPG's importance weights** (``importance_weighting``): SPG and NSPG with their defaults, whose samples
    the critic fits unweighted, and with every sample weighted by the clipped ``ρ = π/β`` (Degris et al.
    2012; their default before), 10 seeds paired, on part 10's tasks.
+12. **The mean of the iterates** (the trust region's ``averaging_start``): NDPG and SPG with their defaults,
+   10 seeds; of each run, the last iterate and the mean of the averaging phase's iterates (what ``learn()``
+   returns), paired: the gain error on ``LQR4D-v0`` and ``LQR-v0`` (15k steps), and the mean return over 20
+   deterministic episodes on Pendulum-v1, the Toy MDP, the Cart Pole and MountainCarContinuous-v0 at the
+   control benchmark's budgets and features.
 
-About 80 minutes on 2 cores (part 5 about 12, part 6 about 7, part 7 about 20, part 8 about 4, part 9
-about 1, parts 10 and 11 about 8 each); needs the ``bench`` extra, as ``benchmarks/control.py`` does, whose task
-definitions (feature maps, the LQRs' γ) it reuses.
+About 85 minutes on 2 cores (part 5 about 12, part 6 about 7, part 7 about 20, part 8 about 4, part 9
+about 1, parts 10 and 11 about 8 each, part 12 about 3); needs the ``bench`` extra, as
+``benchmarks/control.py`` does, whose task definitions (feature maps, the LQRs' γ) it reuses.
 """
 
 from __future__ import annotations
@@ -179,6 +184,43 @@ def final_returns(
     if more_episodes:
         means.append(float(evaluate_policy(model, env, n_eval_episodes=more_episodes, deterministic=True)[0]))
     return means
+
+
+def last_iterate_and_mean(env_id: str, budget: int, seed: int, algorithm: str) -> tuple[float, float]:
+    """
+    :return: of one run of ``algorithm`` with its defaults, the gain error % (an LQR) or the mean return over 20
+        deterministic episodes (the benchmark's features) of the last iterate and of the mean of the averaging
+        phase's iterates, which ``learn()`` leaves in the policy; both on the same episodes
+    """
+    import gymnasium as gym
+    from stable_baselines3.common.evaluation import evaluate_policy
+    from stable_baselines3.common.monitor import Monitor
+
+    import sb3_dpg
+    from sb3_dpg_envs.lqr import gain_of, optimal_gain, relative_gain_error
+
+    lqr = env_id.startswith("LQR")
+    policy_kwargs = LQR_POLICY if lqr else control.TASKS[env_id].policy_kwargs
+    model = sb3_dpg.ALGORITHMS[algorithm](env_id, seed=seed, policy_kwargs=policy_kwargs)
+    train, iterate = model.train, []
+
+    def train_and_keep_the_iterate() -> None:
+        train()
+        iterate[:] = [model.policy.theta.copy()]
+
+    model.train = train_and_keep_the_iterate  # type: ignore[method-assign]
+    model.learn(budget)
+    results = []
+    for theta in (iterate[0], model.policy.theta.copy()):
+        model.policy.theta[...] = theta
+        if lqr:
+            optimum = optimal_gain(gym.make(env_id).unwrapped, control.LQR_GAMMA).gain
+            results.append(100 * relative_gain_error(gain_of(model), optimum))
+        else:
+            env = Monitor(gym.make(env_id))
+            env.reset(seed=10_000 + seed)
+            results.append(float(evaluate_policy(model, env, n_eval_episodes=20, deterministic=True)[0]))
+    return results[0], results[1]
 
 
 def held_at_the_optimum(
@@ -435,6 +477,34 @@ def print_spg_paired(
             print(f"{env_id:<25} {algorithm:<5} " + "   ".join(cells) + f"   difference {difference}")
 
 
+#: Part 12's tasks and budgets: the benchmark's, and the LQRs at the 15k steps of issue 10's gain target.
+AVERAGING_TASKS = (
+    ("LQR4D-v0", 15_000),
+    ("LQR-v0", 15_000),
+    ("Pendulum-v1", control.TASKS["Pendulum-v1"].budget),
+    ("ToyMDP-v0", control.TASKS["ToyMDP-v0"].budget),
+    ("CartPoleMDP-v0", control.TASKS["CartPoleMDP-v0"].budget),
+    ("MountainCarContinuous-v0", control.TASKS["MountainCarContinuous-v0"].budget),
+)
+
+
+def print_iterate_averaging(pool: concurrent.futures.Executor, n_seeds: int = 10) -> None:
+    print(
+        f"12. The last iterate and the mean of the averaging phase's iterates (what learn() returns), of the same "
+        f"runs; {n_seeds} seeds: gain error % on the LQRs, else the mean return of 20 deterministic episodes "
+        "(mean ± 95 % CI, min / max)"
+    )
+    n = n_seeds
+    for env_id, budget in AVERAGING_TASKS:
+        for algorithm in ("NDPG", "SPG"):
+            runs = list(pool.map(last_iterate_and_mean, [env_id] * n, [budget] * n, range(n), [algorithm] * n))
+            cells = []
+            for label, values in (("last iterate", [r[0] for r in runs]), ("mean", [r[1] for r in runs])):
+                cells.append(f"{label} {_mean_and_ci(values)} ({min(values):.2f} / {max(values):.2f})")
+            difference = _mean_and_ci([mean - last for last, mean in runs])
+            print(f"{env_id:<25} {budget:>6} {algorithm:<5} " + "   ".join(cells) + f"   mean - last {difference}")
+
+
 def print_paired(
     pool: concurrent.futures.Executor,
     setting: str,
@@ -465,7 +535,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--seeds", type=int, default=6, help="seeds of parts 3 and 4 (part 1 runs 12, part 2 25)")
     parser.add_argument("--workers", type=int, default=2)
-    parser.add_argument("--parts", default="1,2,3,4,5,6,7,8,9,10,11", help="which tables to print, e.g. 1,3")
+    parser.add_argument("--parts", default="1,2,3,4,5,6,7,8,9,10,11,12", help="which tables to print, e.g. 1,3")
     args = parser.parse_args()
     parts = {int(part) for part in args.parts.split(",")}
     seeds = range(args.seeds)
@@ -482,6 +552,7 @@ def main() -> None:
             (9, lambda: print_critic_error(pool)),
             (10, lambda: print_spg_sigma(pool)),
             (11, lambda: print_spg_weights(pool)),
+            (12, lambda: print_iterate_averaging(pool)),
         ):
             if part in parts:
                 table()

@@ -7,6 +7,7 @@ import pickle
 import gymnasium as gym
 import numpy as np
 import pytest
+from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.logger import configure
 
 import sb3_dpg  # noqa: F401  (registers the MDPs)
@@ -113,13 +114,17 @@ def test_the_default_radius_warms_up_then_decays() -> None:
     np.testing.assert_allclose(radii, expected)
 
 
-def test_averaging_makes_the_newton_steps_a_running_mean_of_the_maximisers() -> None:
-    # A critic whose maximiser is θ̂_t = 1 + noise: with the averaging, θ is the mean of the θ̂ since p₀T.
+def test_averaging_makes_the_final_parameters_the_mean_of_the_iterates() -> None:
+    # A critic whose maximiser is θ̂_t = 1 + noise: the Newton steps make θ an exponential average of the
+    # last few θ̂ (weights η(1-η)^k), and the mean of those iterates since p₀T is close to the mean of the θ̂.
     rng = np.random.default_rng(4)
     phi = np.ones((20, 1))
     maximisers = 1.0 + rng.standard_normal(200)
-    rule = TrustRegionStep(radius=10.0, newton=0.5, action_bound=None, warmup_trials=None, averaging_start=0.5)
+    rule = TrustRegionStep(
+        radius=10.0, newton=0.5, action_bound=None, warmup_trials=None, averaging_start=0.5, reversal_decay=None
+    )
     rule.plan(200)
+    rule.begin_average()
     theta = np.zeros(1)
 
     def estimate(theta: np.ndarray, target: float) -> DirectionEstimate:
@@ -127,27 +132,71 @@ def test_averaging_makes_the_newton_steps_a_running_mean_of_the_maximisers() -> 
         direction = np.array([target - theta[0]])
         return _estimate(phi, np.full((20, 1), theta[0]), direction, curvature=-1.0)
 
+    iterates = []
     for target in maximisers:
         theta = theta + rule.step(theta, lambda theta, target=target: estimate(theta, target)).delta
-    assert rule.averaged_trials == 100 and rule.current_newton() == pytest.approx(0.5 / 51)
-    # Within 1e-2 of the mean of the last 100 θ̂ (the first averaged steps still weigh the earlier iterate).
-    assert abs(theta[0] - maximisers[100:].mean()) < 0.02
-    # Without the averaging θ is an exponential average of the last few θ̂ (weights η(1-η)^k).
-    plain = TrustRegionStep(radius=10.0, newton=0.5, action_bound=None, warmup_trials=None)
-    plain_theta = np.zeros(1)
-    for target in maximisers:
-        plain_theta = plain_theta + plain.step(plain_theta, lambda theta, target=target: estimate(theta, target)).delta
+        rule.observe_iterate(theta)
+        iterates.append(theta[0])
+    assert rule.averaged_iterates == 100
+    assert rule.iterate_mean is not None and rule.iterate_mean[0] == pytest.approx(np.mean(iterates[100:]), rel=1e-12)
+    # Within a quarter of the standard error of that mean (0.1): the first averaged iterates still weigh older θ̂.
+    assert abs(rule.iterate_mean[0] - maximisers[100:].mean()) < 0.025
+    # The last iterate is an exponential average of the last few θ̂, so it keeps their noise.
     recent = maximisers[::-1][:40]
-    assert plain_theta[0] == pytest.approx(np.sum(0.5 * 0.5 ** np.arange(40) * recent), abs=1e-9)
+    assert theta[0] == pytest.approx(np.sum(0.5 * 0.5 ** np.arange(40) * recent), abs=1e-9)
+    assert abs(theta[0] - maximisers[100:].mean()) > 5 * abs(rule.iterate_mean[0] - maximisers[100:].mean())
+    rule.begin_average()
+    assert rule.iterate_mean is None and rule.averaged_iterates == 0
 
 
-def test_trials_the_radius_limits_do_not_count_toward_the_averaging() -> None:
+def test_without_averaging_no_iterate_is_kept() -> None:
     phi = np.ones((20, 1))
-    rule = TrustRegionStep(radius=0.1, newton=0.5, action_bound=None, warmup_trials=None, averaging_start=0.0)
+    rule = TrustRegionStep(radius=0.1, action_bound=None, warmup_trials=None, averaging_start=None)
     rule.plan(10)
-    for _ in range(10):  # the maximiser is 100 away: every step is the radius
-        rule.step(np.zeros(1), lambda theta: _estimate(phi, np.zeros((20, 1)), np.array([100.0]), curvature=-1.0))
-    assert rule.averaged_trials == 0 and rule.current_newton() == 0.5
+    for _ in range(10):
+        rule.step(np.zeros(1), lambda theta: _estimate(phi, np.zeros((20, 1)), np.array([1.0])))
+        rule.observe_iterate(np.ones(1))
+    assert rule.iterate_mean is None and "averaged_iterates" not in rule.diagnostics()
+
+
+def test_learn_leaves_the_mean_of_the_averaged_iterates_in_the_policy() -> None:
+    model = NDPG("ToyMDP-v0", seed=0)
+    iterates: list[tuple[int, np.ndarray]] = []
+    train = model.train
+
+    def train_and_record() -> None:
+        train()
+        iterates.append((model.n_trials, model.policy.theta.copy()))
+
+    model.train = train_and_record  # type: ignore[method-assign]
+    model.learn(400)  # 20 trials of one Toy episode: the averaging phase is trials 11-20
+    averaged = [theta for trial, theta in iterates if trial > 10]
+    assert len(iterates) == 20 and model.step_rule.averaged_iterates == len(averaged) == 10
+    np.testing.assert_allclose(model.policy.theta, np.mean(averaged, axis=0), rtol=1e-12, atol=1e-12)
+    assert not np.allclose(model.policy.theta, iterates[-1][1])
+    assert model.step_rule.diagnostics()["averaged_iterates"] == 10  # logged as train/averaged_iterates
+
+
+def test_a_callback_that_stops_learn_keeps_the_iterate_it_judged() -> None:
+    model = NDPG("ToyMDP-v0", seed=0)
+    judged: list[np.ndarray] = []
+
+    class StopInTheAveragingPhase(BaseCallback):
+        def _on_step(self) -> bool:
+            if self.model.n_trials == 15:
+                judged.append(self.model.policy.theta.copy())
+                return False
+            return True
+
+    model.learn(400, callback=StopInTheAveragingPhase())
+    assert model.step_rule.averaged_iterates > 0
+    np.testing.assert_array_equal(model.policy.theta, judged[0])
+
+
+def test_the_thesis_step_rules_do_not_average() -> None:
+    model = DPG("ToyMDP-v0", seed=0, **DPG.thesis_settings)
+    model.learn(400)
+    assert model.step_rule.iterate_mean is None and model.step_rule.averaged_iterates == 0
 
 
 def _radius_limited_steps(rule: TrustRegionStep, directions: list[float]) -> list[float]:

@@ -604,7 +604,9 @@ class LinearPolicyGradient(BaseAlgorithm):
             rule's ``t`` and the exploration's schedule carry on either way: a second ``learn`` continues the
             run, and plans its trials on top of those done
         :param progress_bar: show a tqdm/rich progress bar
-        :return: the trained model
+        :return: the trained model. With a step rule that averages its iterates (the trust region's
+            ``averaging_start``, on by default), a ``learn`` that runs its budget leaves the mean of its
+            averaging phase's iterates in the policy; evaluations during ``learn`` see the iterates
         """
         if self.env is None:
             raise ValueError("This model has no environment: pass one with model.set_env(env) before learn()")
@@ -613,15 +615,18 @@ class LinearPolicyGradient(BaseAlgorithm):
             total_timesteps, callback, reset_num_timesteps, tb_log_name, progress_bar
         )
         self._plan(self.n_trials + self._planned_trials(total_timesteps - self.num_timesteps))
+        self.step_rule.begin_average()
         callback.on_training_start(locals(), globals())
         trials_at_start, timesteps_at_start = self.n_trials, self.num_timesteps
         self._dump_due = False
         # The critic's systems are small: a second BLAS thread only adds hand-off cost, which under
         # load made one 201-unknown fit 300x slower (benchmarks/RESULTS.md, section d).
         with threadpool_limits(limits=1, user_api="blas"):
+            stopped = False
             while self.num_timesteps < total_timesteps:
                 # The row of the last trial is dumped when this one starts (see the class docstring).
                 if not self.collect_trial(callback):
+                    stopped = True
                     break
                 self._update_current_progress_remaining(self.num_timesteps, total_timesteps)
                 trials_before = self.n_trials
@@ -630,6 +635,11 @@ class LinearPolicyGradient(BaseAlgorithm):
                 # A skipped trial (on_nonfinite="skip") adds no update, and so no logger row.
                 updated = self.n_trials > trials_before
                 self._dump_due = updated and (self.n_trials - trials_at_start) % log_interval == 0
+        if not stopped and self.step_rule.iterate_mean is not None:
+            # The run's result is the mean of its averaging phase's iterates (Polyak & Juditsky 1992);
+            # the last update's train/ values are those of its iterate.
+            self._record_train_diagnostics()
+            self.policy.theta[...] = self.step_rule.iterate_mean
         callback.on_training_end()  # a GreedyEvalCallback evaluates the final θ here
         if self._dump_due:
             self.dump_logs()
@@ -802,6 +812,7 @@ class LinearPolicyGradient(BaseAlgorithm):
         theta = policy.theta  # updated in place: the policy's parameter array
         update = self.step_rule.step(theta.copy(), estimate_at)
         theta += update.delta
+        self.step_rule.observe_iterate(theta)
         if self.exploration is not None:
             self.exploration.observe(update.estimate)
             self.exploration.end_trial()

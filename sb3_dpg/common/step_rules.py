@@ -295,6 +295,10 @@ class StepRule(ABC):
 
     #: Whether the rule reads the critic's curvature estimate (the policy's critic then has the feature).
     uses_curvature: bool = False
+    #: The mean of the iterates of the averaging phase (see :meth:`observe_iterate`), ``None`` before it.
+    #: Class-level defaults, so that rules saved before the averaging load without them.
+    iterate_mean: np.ndarray | None = None
+    averaged_iterates: int = 0
 
     def __init__(self, max_step_norm: float | None = None) -> None:
         if max_step_norm is not None:
@@ -334,6 +338,29 @@ class StepRule(ABC):
 
     def _on_guard(self, delta: np.ndarray) -> None:
         """Hook for rules with state that must follow a limited step (momentum's velocity)."""
+
+    def in_averaging_phase(self) -> bool:
+        """:return: whether the current trial's iterate enters :attr:`iterate_mean` (never, unless a rule says so)"""
+        return False
+
+    def begin_average(self) -> None:
+        """Forget the iterates averaged so far: ``learn()`` calls it as it starts."""
+        self.iterate_mean, self.averaged_iterates = None, 0
+
+    def observe_iterate(self, theta: np.ndarray) -> None:
+        """
+        Add θ, after the trial's step, to the running mean of the iterates if the trial is in the
+        averaging phase: ``θ̄_k = θ̄_{k-1} + (θ_k - θ̄_{k-1}) / k`` (Polyak & Juditsky 1992).
+
+        :param theta: the parameters after the step (not kept)
+        """
+        if not self.in_averaging_phase():
+            return
+        self.averaged_iterates += 1
+        if self.iterate_mean is None:
+            self.iterate_mean = theta.copy()
+        else:
+            self.iterate_mean += (theta - self.iterate_mean) / self.averaged_iterates
 
     @abstractmethod
     def _step(self, theta: np.ndarray, estimate_at: EstimateFn) -> StepUpdate:
@@ -486,15 +513,17 @@ class TrustRegionStep(StepRule):
     ``E[Q]`` in θ is ``-(H ⊗ ΦᵀΦ/T)⁻¹ (I ⊗ ΦᵀΦ/T) vec(W)``. The radius also decays,
     ``ε_t = radius / √(1 + (t-1)/decay_trials)``.
 
-    In the averaging phase (``averaging_start``) both kinds of step settle. Newton steps average the
-    critic's maximisers (``η_k ≈ 1/k``). Steps that the radius limits shrink by Kesten's rule (Kesten
-    1958; Delyon & Juditsky 1993 in several dimensions): the radius is divided by ``1 + r/reversal_decay``,
-    where ``r`` counts the trials whose direction reversed the one of ``reversal_lag`` trials before. A
-    reversal means a negative inner product of the two directions' action changes over the trial's
-    states. With the critic's default window of 10 trials, the two directions are fitted on disjoint
-    data. While the policy climbs, they agree and the radius stays. Where the critic's noise dominates
-    them they reverse often, and the radius then falls like ``1/t``, whose squares sum (Robbins & Monro
-    1951), so the iterates stop wandering.
+    In the averaging phase (``averaging_start``) the rule averages the iterates, and the steps that
+    the radius limits shrink. The policy ``learn()`` returns is ``θ̄``, the mean of θ after each trial of
+    the phase (Ruppert 1988; Polyak & Juditsky 1992): the iterates keep moving by their steps, and their
+    mean takes the trial-to-trial noise of the critic's estimates out of the final θ. The steps shrink
+    by Kesten's rule (Kesten 1958; Delyon & Juditsky 1993 in several dimensions): the radius is divided
+    by ``1 + r/reversal_decay``, where ``r`` counts the trials whose direction reversed the one of
+    ``reversal_lag`` trials before. A reversal means a negative inner product of the two directions'
+    action changes over the trial's states. With the critic's default window of 10 trials, the two
+    directions are fitted on disjoint data. While the policy climbs, they agree and the radius stays.
+    Where the critic's noise dominates them they reverse often, and the radius then falls like ``1/t``,
+    whose squares sum (Robbins & Monro 1951), so the iterates stop wandering.
 
     With ``action_bound`` (default 1, the edge of the action box), the wanted change is projected:
     the new mean is ``clip(μ + Δμ, -bound, bound)`` at every state of the trial: the step is the
@@ -532,16 +561,16 @@ class TrustRegionStep(StepRule):
         first step can carry the policy where the critic is worse still (a warm-up of the step, as
         for large-batch SGD, Goyal et al. 2017). ``None`` starts at the full radius
     :param averaging_start: from this share ``p₀`` of the planned trials on (``learn()`` plans them),
-        the Newton fraction falls as ``η_k = η / (1 + η k)``, where ``k`` counts the trials since then
-        whose step the Newton step set. A Newton step moves θ by ``η_k`` of the way to the critic's
-        estimated maximiser ``θ̂``, so with ``η_k ≈ 1/k`` θ becomes the running mean of those ``θ̂``:
-        stochastic approximation's ``1/k`` step (Robbins & Monro 1951) and iterate averaging (Polyak &
-        Juditsky 1992), which take the trial-to-trial noise of the critic's estimates out of the final
-        θ (on the LQRs of ``sb3_dpg_envs`` it divides the gain error by about 4). Trials whose step the
-        radius set do not count, so a policy still far from a maximum keeps moving. The default, 0.5,
-        is where the default exploration's anneal (``"adaptive"``, ``"anneal"``) stops: while σ falls, the maximiser of
-        the σ-smoothed objective moves, and averaging would hold θ behind it (on the Toy MDP, with σ
-        annealed to the end of the run, 19.36 instead of 19.69). ``None`` keeps ``η``
+        the iterates are averaged, and ``learn()``, once it has run its budget, leaves their mean ``θ̄``
+        in the policy (a callback that stops training keeps the θ it judged). The mean of the iterates
+        is stochastic approximation's efficient estimate (Ruppert 1988; Polyak & Juditsky 1992). On
+        Pendulum-v1, where the radius sets the steps and one iterate's greedy return swings by hundreds
+        from trial to trial, it is what makes a 20k-step run reliable; on the LQRs, where the Newton
+        steps make θ an exponential average of the critic's maximisers, θ̄ is the mean of those
+        (``docs/site/step_rules.md``). The default, 0.5, is where the default exploration's anneal
+        (``"adaptive"``, ``"anneal"``) stops: while σ falls, the maximiser of the σ-smoothed objective
+        moves, and the average would lag behind it. Kesten's rule also waits for this phase. ``None``:
+        neither
     :param max_step_norm: cap on ``‖Δθ‖``
     """
 
@@ -594,7 +623,6 @@ class TrustRegionStep(StepRule):
         #: The directions of the last ``reversal_lag`` trials, oldest first.
         self.recent_directions: collections.deque[np.ndarray] = collections.deque(maxlen=self.reversal_lag)
         self.total_trials: int | None = None
-        self.averaged_trials = 0
         self.last_radius = self.radius
         self.last_change = 0.0
         self.projected = 0
@@ -610,7 +638,6 @@ class TrustRegionStep(StepRule):
             "warmup_trials": None,
             "averaging_start": None,
             "total_trials": None,
-            "averaged_trials": 0,
             "reversal_decay": None,
             "reversal_lag": 10,
             "reversals": 0,
@@ -638,22 +665,16 @@ class TrustRegionStep(StepRule):
         if self.reversal_decay is None:
             return
         recent = self.recent_directions
-        if len(recent) == self.reversal_lag and self._averaging():
+        if len(recent) == self.reversal_lag and self.in_averaging_phase():
             if float(np.sum(change * geometry.action_change(recent[0]))) < 0.0:
                 self.reversals += 1
         recent.append(direction.copy())
 
-    def _averaging(self) -> bool:
+    def in_averaging_phase(self) -> bool:
         """:return: whether the current trial is in the averaging phase (see ``averaging_start``)"""
         if self.averaging_start is None or self.total_trials is None:
             return False
         return self.t > self.averaging_start * self.total_trials
-
-    def current_newton(self) -> float | None:
-        """:return: ``η_t``, the Newton fraction of the current trial (``None`` without the Newton step)"""
-        if self.newton is None:
-            return None
-        return self.newton / (1.0 + self.newton * self.averaged_trials)
 
     def _step(self, theta: np.ndarray, estimate_at: EstimateFn) -> StepUpdate:
         estimate = estimate_at(theta)
@@ -668,16 +689,13 @@ class TrustRegionStep(StepRule):
             return StepUpdate(np.zeros_like(direction), 0.0, estimate, True)
         self._count_reversal(direction, change, geometry)
         self.last_radius = length = self.current_radius()
-        newton = self.current_newton()
-        if newton is not None and estimate.newton_step is not None:
-            newton_delta = newton * estimate.newton_step
+        if self.newton is not None and estimate.newton_step is not None:
+            newton_delta = self.newton * estimate.newton_step
             newton_change = geometry.action_change(newton_delta)
             newton_length = geometry.rms(newton_change)
             if newton_length < length:
                 # Inside the trust region: the (damped) Newton step itself, as in a trust-region Newton method.
                 self.last_change = newton_length
-                if self._averaging():
-                    self.averaged_trials += 1
                 return self._projected(StepUpdate(newton_delta, newton_length / rms, estimate), geometry, newton_change)
         self.last_change = length
         scale = length / rms
@@ -695,13 +713,12 @@ class TrustRegionStep(StepRule):
         return dataclasses.replace(update, delta=update.delta + geometry.fit_change(clipped - target))
 
     def diagnostics(self) -> dict[str, float]:
-        newton = self.current_newton()
         return {
             "trust_radius": self.last_radius,
             "action_change": self.last_change,
             "projected_steps": float(self.projected),
             **({} if self.reversal_decay is None else {"direction_reversals": float(self.reversals)}),
-            **({} if newton is None else {"newton_fraction": newton}),
+            **({} if self.averaging_start is None else {"averaged_iterates": float(self.averaged_iterates)}),
         }
 
 
