@@ -261,12 +261,14 @@ DEFAULT_SEEDS = 5
 #: ``scripts/check_learning_rule.py``): stated in the report, since these tasks are not held out for them.
 CHOSEN_ON = (
     "the critic's first discount on LQR2D-v0 (part 1); the trust region's averaging on ToyMDP-v0 and the LQRs "
-    "(parts 2, 3); Kesten's rule and the radius decay on Pendulum-v1 (part 4); the adaptive exploration on "
-    "Swimmer-v5, MountainCarContinuous-v0 and InvertedPendulum-v5 (part 5); the critic's actions, instruments and "
-    "baseline on LQR4D-v0, InvertedPendulum-v5, Swimmer-v5, MountainCarContinuous-v0, Pendulum-v1 and the 1-D and "
-    "2-D LQRs (parts 6-8); SPG's and NSPG's σ_π following the exploration on the three LQRs, ToyMDP-v0, "
-    "GridWorldMDP-v0, CartPoleMDP-v0, MountainCarContinuous-v0, InvertedPendulum-v5, Swimmer-v5 and Pendulum-v1 "
-    "(part 10), and their samples fitted unweighted on the same tasks (part 11)"
+    "(parts 2, 3), and its mean of the iterates on Pendulum-v1, ToyMDP-v0, CartPoleMDP-v0, "
+    "MountainCarContinuous-v0, InvertedPendulum-v5, Swimmer-v5, LQR4D-v0 and the random LQR-v0 (part 12); "
+    "Kesten's rule and the radius decay on Pendulum-v1 (part 4); the adaptive exploration on Swimmer-v5, "
+    "MountainCarContinuous-v0 and InvertedPendulum-v5 (part 5); the critic's actions, instruments and baseline on"
+    " LQR4D-v0, InvertedPendulum-v5, Swimmer-v5, MountainCarContinuous-v0, Pendulum-v1 and the 1-D and 2-D LQRs "
+    "(parts 6-8); SPG's and NSPG's σ_π following the exploration on the three LQRs, ToyMDP-v0, GridWorldMDP-v0, "
+    "CartPoleMDP-v0, MountainCarContinuous-v0, InvertedPendulum-v5, Swimmer-v5 and Pendulum-v1 (part 10), and "
+    "their samples fitted unweighted on the same tasks (part 11)"
 )
 #: Learning-curve points after the one at step 0.
 CURVE_POINTS = 10

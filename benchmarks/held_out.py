@@ -14,8 +14,9 @@ fix of a derivation, not a choice among settings, but it was measured on this st
 terminate (InvertedDoublePendulum, Hopper, Walker2d; with InvertedPendulum and MountainCar) before it was
 committed. SPG's and NSPG's σ_π following the exploration was compared on these six tasks with the
 on-policy fixed σ_π it replaced before it became their default (the ``… σ_π=0.5`` rows). The SPG
-family's two later critic fixes (its score fitted in DPG's units; its samples unweighted) were chosen on
-the control benchmark's tasks and committed before this study measured them. The feature map
+family's two later critic fixes (its score fitted in DPG's units; its samples unweighted) and the trust
+region's mean of the iterates were chosen on the control benchmark's tasks and committed before this
+study measured them. The feature map
 is the one the benchmark gives Swimmer: linear features of the raw observation, with their default
 baseline.
 
@@ -151,8 +152,8 @@ def main() -> None:
         "tasks, the terminal-state value of the critic was measured on the three that terminate before it was "
         "committed, and SPG's and NSPG's σ_π following the exploration was compared on them with the fixed σ_π "
         "it replaced before it became their default (`benchmarks/held_out.py`'s docstring); no other setting was "
-        "chosen on them (the SPG family's critic in DPG's units and its unweighted samples were committed before "
-        "this study measured them)."
+        "chosen on them (the SPG family's critic in DPG's units and its unweighted samples, and the trust region's "
+        "mean of the iterates, were committed before this study measured them)."
     )
     RESULTS.mkdir(parents=True, exist_ok=True)
     (RESULTS / "SUMMARY.md").write_text(f"# sb3-dpg on tasks outside the control benchmark\n\n{header}\n\n{text}\n")

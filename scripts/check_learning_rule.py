@@ -59,11 +59,11 @@ The evidence behind the pieces of the shared learning rule, printed as tables.
 12. **The mean of the iterates** (the trust region's ``averaging_start``): NDPG and SPG with their defaults,
    10 seeds; of each run, the last iterate and the mean of the averaging phase's iterates (what ``learn()``
    returns), paired: the gain error on ``LQR4D-v0`` and ``LQR-v0`` (15k steps), and the mean return over 20
-   deterministic episodes on Pendulum-v1, the Toy MDP, the Cart Pole and MountainCarContinuous-v0 at the
-   control benchmark's budgets and features.
+   deterministic episodes on Pendulum-v1, the Toy MDP, the Cart Pole, MountainCarContinuous-v0,
+   InvertedPendulum-v5 and Swimmer-v5 at the control benchmark's budgets and features.
 
-About 85 minutes on 2 cores (part 5 about 12, part 6 about 7, part 7 about 20, part 8 about 4, part 9
-about 1, parts 10 and 11 about 8 each, part 12 about 3); needs the ``bench`` extra, as
+About 90 minutes on 2 cores (part 5 about 12, part 6 about 7, part 7 about 20, part 8 about 4, part 9
+about 1, parts 10 and 11 about 8 each, part 12 about 6); needs the ``bench`` extra, as
 ``benchmarks/control.py`` does, whose task definitions (feature maps, the LQRs' γ) it reuses.
 """
 
@@ -485,6 +485,8 @@ AVERAGING_TASKS = (
     ("ToyMDP-v0", control.TASKS["ToyMDP-v0"].budget),
     ("CartPoleMDP-v0", control.TASKS["CartPoleMDP-v0"].budget),
     ("MountainCarContinuous-v0", control.TASKS["MountainCarContinuous-v0"].budget),
+    ("InvertedPendulum-v5", control.TASKS["InvertedPendulum-v5"].budget),
+    ("Swimmer-v5", control.TASKS["Swimmer-v5"].budget),
 )
 
 
