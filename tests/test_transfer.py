@@ -245,6 +245,22 @@ def test_kestens_count_is_saved_with_the_rule_and_older_rules_load_without_it() 
     assert legacy.current_radius() == pytest.approx(rule.radius / np.sqrt(1 + (rule.t - 1) / rule.decay_trials))
 
 
+def test_a_rule_saved_before_the_mean_of_the_iterates_loads_and_averages() -> None:
+    rule = TrustRegionStep(action_bound=None, warmup_trials=None)
+    rule.plan(4)
+    state = {k: v for k, v in rule.__dict__.items() if k not in ("iterate_mean", "averaged_iterates")}
+    state["averaged_trials"] = 3  # the counter of the Newton fraction's 1/k decay it replaced
+    legacy = TrustRegionStep.__new__(TrustRegionStep)
+    legacy.__setstate__(state)
+    assert legacy.iterate_mean is None and legacy.averaged_iterates == 0
+    legacy.begin_average()
+    legacy.t = 3  # in the averaging phase of 4 planned trials
+    legacy.observe_iterate(np.ones(2))
+    legacy.observe_iterate(3 * np.ones(2))
+    np.testing.assert_array_equal(legacy.iterate_mean, 2 * np.ones(2))
+    assert "iterate_mean" not in TrustRegionStep.__dict__ and TrustRegionStep.iterate_mean is None  # no shared state
+
+
 @pytest.mark.parametrize(
     ("kwargs", "message"),
     [
