@@ -148,17 +148,40 @@ def toy_return(name: str, kwargs: dict[str, Any], seed: int) -> float:
     return float(np.mean(evaluation.discounted_returns))
 
 
-def lqr_gain_error(env_id: str, budget: int, kwargs: dict[str, Any], seed: int, algorithm: str = "NDPG") -> float:
-    """:return: ``‖K - K*‖_F / ‖K*‖_F`` of ``algorithm`` (a class name) after ``budget`` steps"""
+def _gain_error(model: Any, env_id: str) -> float:
+    """:return: ``‖K - K*‖_F / ‖K*‖_F`` of the gain ``model``'s policy applies, against the Riccati gain at the LQR's γ"""
     import gymnasium as gym
 
-    import sb3_dpg
     from sb3_dpg_envs.lqr import gain_of, optimal_gain, relative_gain_error
+
+    return relative_gain_error(gain_of(model), optimal_gain(gym.make(env_id).unwrapped, control.LQR_GAMMA).gain)
+
+
+def _evaluation_env(env_id: str, seed: int) -> Any:
+    """:return: the env that the returns of the run with ``seed`` are measured on: SB3's ``Monitor``, seeded apart"""
+    import gymnasium as gym
+    from stable_baselines3.common.monitor import Monitor
+
+    env = Monitor(gym.make(env_id))
+    env.reset(seed=10_000 + seed)
+    return env
+
+
+def _mean_return(model: Any, env: Any, n_episodes: int = 20) -> float:
+    """:return: the mean return of ``model``'s deterministic policy over the next ``n_episodes`` of ``env``"""
+    from stable_baselines3.common.evaluation import evaluate_policy
+
+    return float(evaluate_policy(model, env, n_eval_episodes=n_episodes, deterministic=True)[0])
+
+
+def lqr_gain_error(env_id: str, budget: int, kwargs: dict[str, Any], seed: int, algorithm: str = "NDPG") -> float:
+    """:return: ``‖K - K*‖_F / ‖K*‖_F`` of ``algorithm`` (a class name) after ``budget`` steps"""
+    import sb3_dpg
 
     kwargs = dict(kwargs)
     policy_kwargs = kwargs.pop("policy_kwargs", LQR_POLICY)
     model = sb3_dpg.ALGORITHMS[algorithm](env_id, seed=seed, policy_kwargs=policy_kwargs, **kwargs).learn(budget)
-    return relative_gain_error(gain_of(model), optimal_gain(gym.make(env_id).unwrapped, control.LQR_GAMMA).gain)
+    return _gain_error(model, env_id)
 
 
 def final_returns(
@@ -169,20 +192,15 @@ def final_returns(
         steps (the benchmark's features), and with ``more_episodes`` the mean over that many further
         episodes of the same policy
     """
-    import gymnasium as gym
-    from stable_baselines3.common.evaluation import evaluate_policy
-    from stable_baselines3.common.monitor import Monitor
-
     import sb3_dpg
 
     kwargs = dict(kwargs)
     policy_kwargs = {**control.TASKS[env_id].policy_kwargs, **kwargs.pop("policy_kwargs", {})}
     model = sb3_dpg.ALGORITHMS[algorithm](env_id, seed=seed, policy_kwargs=policy_kwargs, **kwargs).learn(budget)
-    env = Monitor(gym.make(env_id))
-    env.reset(seed=10_000 + seed)
-    means = [float(evaluate_policy(model, env, n_eval_episodes=20, deterministic=True)[0])]
+    env = _evaluation_env(env_id, seed)
+    means = [_mean_return(model, env)]
     if more_episodes:
-        means.append(float(evaluate_policy(model, env, n_eval_episodes=more_episodes, deterministic=True)[0]))
+        means.append(_mean_return(model, env, more_episodes))
     return means
 
 
@@ -192,12 +210,7 @@ def last_iterate_and_mean(env_id: str, budget: int, seed: int, algorithm: str) -
         deterministic episodes (the benchmark's features) of the last iterate and of the mean of the averaging
         phase's iterates, which ``learn()`` leaves in the policy; both on the same episodes
     """
-    import gymnasium as gym
-    from stable_baselines3.common.evaluation import evaluate_policy
-    from stable_baselines3.common.monitor import Monitor
-
     import sb3_dpg
-    from sb3_dpg_envs.lqr import gain_of, optimal_gain, relative_gain_error
 
     lqr = env_id.startswith("LQR")
     policy_kwargs = LQR_POLICY if lqr else control.TASKS[env_id].policy_kwargs
@@ -213,13 +226,7 @@ def last_iterate_and_mean(env_id: str, budget: int, seed: int, algorithm: str) -
     results = []
     for theta in (iterate[0], model.policy.theta.copy()):
         model.policy.theta[...] = theta
-        if lqr:
-            optimum = optimal_gain(gym.make(env_id).unwrapped, control.LQR_GAMMA).gain
-            results.append(100 * relative_gain_error(gain_of(model), optimum))
-        else:
-            env = Monitor(gym.make(env_id))
-            env.reset(seed=10_000 + seed)
-            results.append(float(evaluate_policy(model, env, n_eval_episodes=20, deterministic=True)[0]))
+        results.append(100 * _gain_error(model, env_id) if lqr else _mean_return(model, _evaluation_env(env_id, seed)))
     return results[0], results[1]
 
 
