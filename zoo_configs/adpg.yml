@@ -22,6 +22,7 @@ ToyMDP-v0:
   critic_forgetting: 0.9
   critic_window: 1
   critic_reward_centering: false
+  critic_ridge_intercept: true
   critic_gamma_start: null
   critic_gamma_fraction: 0.3
   critic_actions: behaviour
@@ -53,6 +54,7 @@ ToyMDPNoBlobs-v0:
   critic_forgetting: 0.9
   critic_window: 1
   critic_reward_centering: false
+  critic_ridge_intercept: true
   critic_gamma_start: null
   critic_gamma_fraction: 0.3
   critic_actions: behaviour
@@ -84,6 +86,7 @@ GridWorldMDP-v0:
   critic_forgetting: 0.9
   critic_window: 1
   critic_reward_centering: false
+  critic_ridge_intercept: true
   critic_gamma_start: null
   critic_gamma_fraction: 0.3
   critic_actions: behaviour
@@ -116,6 +119,7 @@ CartPoleMDP-v0:
   critic_forgetting: 0.9
   critic_window: 1
   critic_reward_centering: false
+  critic_ridge_intercept: true
   critic_gamma_start: null
   critic_gamma_fraction: 0.3
   critic_actions: behaviour
@@ -151,6 +155,7 @@ Pendulum-v1:
   critic_forgetting: 0.9
   critic_window: 1
   critic_reward_centering: false
+  critic_ridge_intercept: true
   critic_gamma_start: null
   critic_gamma_fraction: 0.3
   critic_actions: behaviour
@@ -185,6 +190,7 @@ MountainCarContinuous-v0:
   critic_forgetting: 0.9
   critic_window: 1
   critic_reward_centering: false
+  critic_ridge_intercept: true
   critic_gamma_start: null
   critic_gamma_fraction: 0.3
   critic_actions: behaviour

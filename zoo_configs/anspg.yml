@@ -25,6 +25,7 @@ ToyMDP-v0:
   critic_forgetting: 0.9
   critic_window: 1
   critic_reward_centering: false
+  critic_ridge_intercept: true
   critic_gamma_start: null
   critic_gamma_fraction: 0.3
   critic_actions: behaviour
@@ -59,6 +60,7 @@ ToyMDPNoBlobs-v0:
   critic_forgetting: 0.9
   critic_window: 1
   critic_reward_centering: false
+  critic_ridge_intercept: true
   critic_gamma_start: null
   critic_gamma_fraction: 0.3
   critic_actions: behaviour
@@ -93,6 +95,7 @@ GridWorldMDP-v0:
   critic_forgetting: 0.9
   critic_window: 1
   critic_reward_centering: false
+  critic_ridge_intercept: true
   critic_gamma_start: null
   critic_gamma_fraction: 0.3
   critic_actions: behaviour
@@ -128,6 +131,7 @@ CartPoleMDP-v0:
   critic_forgetting: 0.9
   critic_window: 1
   critic_reward_centering: false
+  critic_ridge_intercept: true
   critic_gamma_start: null
   critic_gamma_fraction: 0.3
   critic_actions: behaviour
@@ -166,6 +170,7 @@ Pendulum-v1:
   critic_forgetting: 0.9
   critic_window: 1
   critic_reward_centering: false
+  critic_ridge_intercept: true
   critic_gamma_start: null
   critic_gamma_fraction: 0.3
   critic_actions: behaviour
@@ -203,6 +208,7 @@ MountainCarContinuous-v0:
   critic_forgetting: 0.9
   critic_window: 1
   critic_reward_centering: false
+  critic_ridge_intercept: true
   critic_gamma_start: null
   critic_gamma_fraction: 0.3
   critic_actions: behaviour

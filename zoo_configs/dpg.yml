@@ -1,8 +1,9 @@
 # RL Baselines3 Zoo hyperparameters of sb3-dpg's DPG (sb3_dpg.DPG), one entry per env id.
 # Every constructor argument is spelled out. The learning rule is the same for every env -- the class's
 # defaults: the trust-region step in action space, a critic refitted on the last 10 trials with centred
-# rewards whose discount grows from 0.95 to gamma over the first 30 % of the run and which fits Q at the
-# executed actions (critic_actions: executed), exploration annealed
+# rewards and a ridge that leaves the baseline's constant free, whose discount grows from 0.95 to gamma
+# over the first 30 % of the run and which fits Q at the executed actions (critic_actions: executed),
+# exploration annealed
 # from σ = 0.4 to 0.1 over the first half but kept as wide as half the distance the critic sees to its
 # maximum (behaviour_std: adaptive); only the features and the budgets differ.
 # The learning curve (the greedy discounted return) is the callback entry, as rl-zoo attaches callbacks.
@@ -28,6 +29,7 @@ ToyMDP-v0:
   policy_kwargs: dict(features='rbf', features_kwargs=dict(n_centres=20), init_scale=0.0)
   critic_window: 10
   critic_reward_centering: true
+  critic_ridge_intercept: false
   critic_gamma_start: 0.95
   critic_gamma_fraction: 0.3
   critic_actions: executed
@@ -58,6 +60,7 @@ ToyMDPNoBlobs-v0:
   policy_kwargs: dict(features='rbf', features_kwargs=dict(n_centres=20), init_scale=0.0)
   critic_window: 10
   critic_reward_centering: true
+  critic_ridge_intercept: false
   critic_gamma_start: 0.95
   critic_gamma_fraction: 0.3
   critic_actions: executed
@@ -88,6 +91,7 @@ GridWorldMDP-v0:
   policy_kwargs: dict(features='rbf', features_kwargs=dict(n_centres=5), init_scale=0.0)
   critic_window: 10
   critic_reward_centering: true
+  critic_ridge_intercept: false
   critic_gamma_start: 0.95
   critic_gamma_fraction: 0.3
   critic_actions: executed
@@ -118,6 +122,7 @@ CartPoleMDP-v0:
   policy_kwargs: dict(features='rbf', features_kwargs=dict(n_centres=10), init_scale=0.0)
   critic_window: 10
   critic_reward_centering: true
+  critic_ridge_intercept: false
   critic_gamma_start: 0.95
   critic_gamma_fraction: 0.3
   critic_actions: executed
@@ -151,6 +156,7 @@ Pendulum-v1:
     13]), init_scale=0.0)
   critic_window: 10
   critic_reward_centering: true
+  critic_ridge_intercept: false
   critic_gamma_start: 0.95
   critic_gamma_fraction: 0.3
   critic_actions: executed
@@ -181,6 +187,7 @@ MountainCarContinuous-v0:
   policy_kwargs: dict(features='rbf', features_kwargs=dict(n_centres=5), init_scale=0.0)
   critic_window: 10
   critic_reward_centering: true
+  critic_ridge_intercept: false
   critic_gamma_start: 0.95
   critic_gamma_fraction: 0.3
   critic_actions: executed

@@ -2,7 +2,7 @@
 # Every constructor argument is spelled out. The learning rule is the same for every env -- the class's
 # defaults: the trust-region step in action space, data from the exploration DPG uses (behaviour_std:
 # adaptive; σ_π follows it, samples unweighted), a critic refitted on the last 10 trials with centred
-# rewards; only the features and the budgets differ.
+# rewards and a ridge that leaves the baseline's constant free; only the features and the budgets differ.
 # The learning curve (the greedy discounted return) is the callback entry, as rl-zoo attaches callbacks.
 # Train with:  sb3-dpg zoo train --algo spg --env <env id> -f logs
 
@@ -30,6 +30,7 @@ ToyMDP-v0:
   policy_kwargs: dict(features='rbf', features_kwargs=dict(n_centres=20), init_scale=0.0)
   critic_window: 10
   critic_reward_centering: true
+  critic_ridge_intercept: false
   critic_gamma_start: 0.95
   critic_gamma_fraction: 0.3
   critic_actions: behaviour
@@ -63,6 +64,7 @@ ToyMDPNoBlobs-v0:
   policy_kwargs: dict(features='rbf', features_kwargs=dict(n_centres=20), init_scale=0.0)
   critic_window: 10
   critic_reward_centering: true
+  critic_ridge_intercept: false
   critic_gamma_start: 0.95
   critic_gamma_fraction: 0.3
   critic_actions: behaviour
@@ -96,6 +98,7 @@ GridWorldMDP-v0:
   policy_kwargs: dict(features='rbf', features_kwargs=dict(n_centres=5), init_scale=0.0)
   critic_window: 10
   critic_reward_centering: true
+  critic_ridge_intercept: false
   critic_gamma_start: 0.95
   critic_gamma_fraction: 0.3
   critic_actions: behaviour
@@ -129,6 +132,7 @@ CartPoleMDP-v0:
   policy_kwargs: dict(features='rbf', features_kwargs=dict(n_centres=10), init_scale=0.0)
   critic_window: 10
   critic_reward_centering: true
+  critic_ridge_intercept: false
   critic_gamma_start: 0.95
   critic_gamma_fraction: 0.3
   critic_actions: behaviour
@@ -165,6 +169,7 @@ Pendulum-v1:
     13]), init_scale=0.0)
   critic_window: 10
   critic_reward_centering: true
+  critic_ridge_intercept: false
   critic_gamma_start: 0.95
   critic_gamma_fraction: 0.3
   critic_actions: behaviour
@@ -198,6 +203,7 @@ MountainCarContinuous-v0:
   policy_kwargs: dict(features='rbf', features_kwargs=dict(n_centres=5), init_scale=0.0)
   critic_window: 10
   critic_reward_centering: true
+  critic_ridge_intercept: false
   critic_gamma_start: 0.95
   critic_gamma_fraction: 0.3
   critic_actions: behaviour

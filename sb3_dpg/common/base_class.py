@@ -53,9 +53,9 @@ CRITIC_INSTRUMENTS = ("features", "noise")
 #: The learning-rule defaults of DPG, NDPG (and, for the step and the critic, SPG, NSPG), the same for
 #: every task: a step measured in action space, exploration annealed over the run but kept as wide as
 #: the distance the critic sees to its maximum (:class:`~sb3_dpg.common.exploration.AdaptiveExploration`),
-#: and a critic refitted
-#: for the current θ on the last 10 trials with centred rewards, whose horizon grows from 20 steps
-#: (γ = 0.95) to the task's over the first 30 % of the run. The run has two phases: over its first half
+#: and a critic refitted for the current θ on the last 10 trials with centred rewards and its constant
+#: left out of the ridge, whose horizon grows from 20 steps (γ = 0.95) to the task's over the first 30 %
+#: of the run. The run has two phases: over its first half
 #: σ anneals, and over its second the trust region averages its Newton steps (:class:`TrustRegionStep`).
 #: Only the feature maps differ per task.
 SHARED_DEFAULTS: dict[str, Any] = {
@@ -64,6 +64,7 @@ SHARED_DEFAULTS: dict[str, Any] = {
     "critic_window": 10,
     "critic_forgetting": 0.0,
     "critic_reward_centering": True,
+    "critic_ridge_intercept": False,
     "critic_gamma_start": 0.95,
 }
 
@@ -73,6 +74,7 @@ THESIS_CRITIC: dict[str, Any] = {
     "critic_window": 1,
     "critic_forgetting": 0.9,
     "critic_reward_centering": False,
+    "critic_ridge_intercept": True,
     "critic_gamma_start": None,
 }
 
@@ -202,6 +204,8 @@ def _legacy_attributes(path: str | pathlib.Path | io.BufferedIOBase) -> dict[str
     legacy: dict[str, Any] = {}
     if "critic_window" not in data:
         legacy.update(critic_window=1, critic_reward_centering=False)
+    if "critic_ridge_intercept" not in data:
+        legacy.update(critic_ridge_intercept=True)  # saved while the ridge shrank every weight
     if "critic_gamma_start" not in data:
         legacy.update(critic_gamma_start=None, critic_gamma_fraction=0.3, planned_trials=None)
     if "critic_actions" not in data:
@@ -262,6 +266,12 @@ class LinearPolicyGradient(BaseAlgorithm):
         earlier trials as they were; a window > 1 needs ``critic_forgetting=0``
     :param critic_reward_centering: fit the critic to rewards minus their running mean, a true
         terminal state worth the centred ``-r̄/(1-γ)`` (:class:`~sb3_dpg.common.lstd.LSTDQCritic`)
+    :param critic_ridge_intercept: let the ridge ``λ`` shrink the weight of the baseline's constant
+        feature too (default, the thesis's critic). ``False`` leaves it unshrunk, as ridge regression
+        leaves its intercept, while ``γ < 1``: the constant's column of ``A`` is only ``T(1-γ)``, and
+        the error of a shrunk constant leaks into ``w``. On ``LQR4D-v0`` held at the Riccati gain, a
+        shrunk constant biases the critic's maximiser by about 2 % (``docs/site/critic.md``). Only a
+        constant feature the baseline map names (``constant_index``) is left out
     :param critic_gamma_start: the discount ``γ₀`` of the critic's first fit; its horizon ``1/(1 - γ_t)``
         then grows linearly to ``1/(1 - gamma)`` over the first ``critic_gamma_fraction`` of the trials
         ``learn()`` plans, and stays there. A short horizon is what a few trials of data can estimate:
@@ -338,6 +348,7 @@ class LinearPolicyGradient(BaseAlgorithm):
         critic_recursive: bool = False,
         critic_window: int = 1,
         critic_reward_centering: bool = False,
+        critic_ridge_intercept: bool = True,
         critic_gamma_start: float | None = None,
         critic_gamma_fraction: float = 0.3,
         critic_actions: str = "behaviour",
@@ -410,6 +421,7 @@ class LinearPolicyGradient(BaseAlgorithm):
             )
         self.critic_window = int(critic_window)
         self.critic_reward_centering = bool(critic_reward_centering)
+        self.critic_ridge_intercept = bool(critic_ridge_intercept)
         if critic_gamma_start is not None and not (
             isinstance(critic_gamma_start, (int, float, np.floating)) and 0.0 <= critic_gamma_start < 1.0
         ):
@@ -511,6 +523,7 @@ class LinearPolicyGradient(BaseAlgorithm):
             critic_curvature=self.step_rule.uses_curvature
             or (self.exploration is not None and self.exploration.uses_curvature),
             critic_reward_centering=self.critic_reward_centering,
+            critic_ridge_intercept=self.critic_ridge_intercept,
             seed=self.seed,
         )
 

@@ -52,6 +52,11 @@ class FeatureMap(ABC):
     #: dependent, so ``ψ = φ`` is used instead.
     has_constant: bool = False
 
+    #: The index of a feature that is the constant 1, if the map has one (``None`` where it has none, or
+    #: where the constant is only a combination of features, as for tile coding): the critic's ridge
+    #: leaves that feature's weight of the baseline unshrunk (``critic_ridge_intercept``).
+    constant_index: int | None = None
+
     @abstractmethod
     def __call__(self, observations: np.ndarray) -> np.ndarray:
         """
@@ -400,6 +405,11 @@ class FourierFeatures(FeatureMap):
         self._frequencies = np.ascontiguousarray(frequencies.T)
         self._phases = -(frequencies @ low)
 
+    @property
+    def constant_index(self) -> int | None:  # type: ignore[override]
+        """:return: the index of the constant function ``c = 0`` (the first), if kept"""
+        return 0 if self.bias else None
+
     def __call__(self, observations: np.ndarray) -> np.ndarray:
         angles = np.asarray(observations) @ self._frequencies
         angles += self._phases
@@ -577,6 +587,11 @@ class PolynomialFeatures(FeatureMap):
         ]
         self.n_features = int(count)
 
+    @property
+    def constant_index(self) -> int | None:  # type: ignore[override]
+        """:return: the index of the constant (the last), if included"""
+        return self.n_features - 1 if self.bias else None
+
     def __call__(self, observations: np.ndarray) -> np.ndarray:
         observations = np.asarray(observations, dtype=np.float64)
         features = np.empty((observations.shape[0], self.n_features))
@@ -612,6 +627,11 @@ class LinearFeatures(FeatureMap):
     def has_constant(self) -> bool:  # type: ignore[override]
         """:return: whether the constant feature is appended"""
         return bool(self.bias)
+
+    @property
+    def constant_index(self) -> int | None:  # type: ignore[override]
+        """:return: the index of the appended constant feature (the last), if any"""
+        return self.obs_dim if self.bias else None
 
     def __call__(self, observations: np.ndarray) -> np.ndarray:
         obs = np.asarray(observations, dtype=np.float64)
@@ -676,6 +696,11 @@ class WithBias(FeatureMap):
     def __init__(self, base: FeatureMap) -> None:
         self.base = base
         self.n_features = base.n_features + 1
+
+    @property
+    def constant_index(self) -> int:  # type: ignore[override]
+        """:return: the index of the appended constant feature, the last"""
+        return self.n_features - 1
 
     def __call__(self, observations: np.ndarray) -> np.ndarray:
         features = self.base(observations)
@@ -829,6 +854,11 @@ class TransformedFeatures(FeatureMap):
     def has_constant(self) -> bool:  # type: ignore[override]
         """:return: the base map's :attr:`FeatureMap.has_constant`"""
         return self.base.has_constant
+
+    @property
+    def constant_index(self) -> int | None:  # type: ignore[override]
+        """:return: the base map's :attr:`FeatureMap.constant_index`"""
+        return self.base.constant_index
 
     def __call__(self, observations: np.ndarray) -> np.ndarray:
         return self.base(self.transform(observations))

@@ -59,6 +59,14 @@ class LSTDQCritic:
         fitted to ``r - r̄/(1-γ)``. Only so are the centred values the shifted ones; centring the
         reward alone would penalise every step survived by ``r̄``. With ``γ = 1`` a batch with terminal
         states is fitted uncentred
+    :param intercept: the index, among the joint features ``[f_c; ψ]``, of a constant feature whose weight
+        the ridge leaves unshrunk, as ridge regression leaves its intercept (Hastie, Tibshirani & Friedman
+        2009, *The Elements of Statistical Learning*, §3.4.1). The constant's column of ``A`` is only
+        ``T(1-γ)``, so the ridge's pull on it is strong, and its error leaks into the other weights, ``w``
+        among them. Unshrunk, a constant shift of the rewards moves that weight alone, by the shift over
+        ``1-γ``. It is shrunk with the rest while ``γ = 1``, where TD does not determine it (its column
+        of ``A`` is zero but for terminal states), and in the recursive solve, whose ``I / λ`` starts
+        every weight. ``None`` (default): the ridge shrinks every weight, as the thesis's critic does
     """
 
     def __init__(
@@ -71,6 +79,7 @@ class LSTDQCritic:
         recursive: bool = False,
         rcond_threshold: float = 1e-12,
         reward_centering: bool = False,
+        intercept: int | None = None,
     ) -> None:
         if not 0.0 <= gamma <= 1.0:
             raise ValueError(f"gamma must be in [0, 1], got {gamma}")
@@ -90,11 +99,17 @@ class LSTDQCritic:
         self.recursive = recursive
         self.rcond_threshold = rcond_threshold
         size = n_compatible + n_value
+        if intercept is not None and not n_compatible <= intercept < size:
+            raise ValueError(f"intercept must index a baseline feature, in [{n_compatible}, {size}), got {intercept!r}")
+        self.intercept = intercept
         # The arrays below are shared with the policy's torch buffers: update them in place.
         self.A = np.zeros((size, size))
         self.b = np.zeros(size)
         self.A_inv = np.eye(size) / ridge if recursive else np.zeros((0, 0))
         self._ridge_matrix = ridge * np.eye(size)  # λI
+        self._ridge_free_intercept = self._ridge_matrix.copy()
+        if intercept is not None:
+            self._ridge_free_intercept[intercept, intercept] = 0.0
         self.weights = np.zeros(size)
         self.reward_centering = reward_centering
         # Σρc f and [Σρ, Σρr] of the statistics kept, c = 1 or 1/(1-γ) into a terminal state:
@@ -218,7 +233,7 @@ class LSTDQCritic:
         if self.reward_centering:
             b = b - self._centre(weighted, sample_weights, rewards, terminal)
         if self.ridge:
-            A = A + self._ridge_matrix
+            A = A + (self._ridge_free_intercept if self.gamma < 1.0 else self._ridge_matrix)
         solution, rcond, fallback = self._solve(A, b)
         return self._finish(solution, 1.0 / rcond if rcond > 0 else np.inf, fallback)
 

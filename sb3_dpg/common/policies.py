@@ -79,6 +79,10 @@ class LinearPolicy(BasePolicy):
         pair, which :meth:`load_state_dict` recognises by their shape
     :param critic_reward_centering: fit the critic to centred rewards (see
         :class:`~sb3_dpg.common.lstd.LSTDQCritic`)
+    :param critic_ridge_intercept: let the ridge shrink the weight of the baseline's constant feature too
+        (the thesis's critic); ``False`` leaves it unshrunk while ``γ < 1`` (``intercept`` of
+        :class:`~sb3_dpg.common.lstd.LSTDQCritic`). A baseline without an explicit constant feature
+        (:attr:`~sb3_dpg.common.features.FeatureMap.constant_index`) is shrunk whole either way
     :param seed: seed for random centres and the initial θ
     """
 
@@ -98,6 +102,7 @@ class LinearPolicy(BasePolicy):
         critic_recursive: bool = False,
         critic_curvature: bool | str = False,
         critic_reward_centering: bool = False,
+        critic_ridge_intercept: bool = True,
         seed: int | None = None,
     ) -> None:
         check_observation_space(observation_space)
@@ -128,6 +133,7 @@ class LinearPolicy(BasePolicy):
         if critic_curvature not in (False, True, "isotropic"):
             raise ValueError(f"critic_curvature must be True, False or 'isotropic', got {critic_curvature!r}")
         self.critic_curvature: bool | str = critic_curvature if critic_curvature == "isotropic" else bool(critic_curvature)
+        self.critic_ridge_intercept = bool(critic_ridge_intercept)
         self.critic = self._make_critic(gamma, critic_ridge, critic_forgetting, critic_recursive, critic_reward_centering)
         self._constructor_kwargs = dict(
             features=features,
@@ -141,6 +147,7 @@ class LinearPolicy(BasePolicy):
             critic_recursive=critic_recursive,
             critic_curvature=critic_curvature,
             critic_reward_centering=critic_reward_centering,
+            critic_ridge_intercept=critic_ridge_intercept,
             seed=seed,
         )
         self._register_numpy_buffer("actor_theta", self.theta)
@@ -174,14 +181,17 @@ class LinearPolicy(BasePolicy):
         self, gamma: float, ridge: float, forgetting: float, recursive: bool, reward_centering: bool
     ) -> LSTDQCritic:
         """:return: a new LSTD-Q critic on the compatible and curvature features and the baseline features"""
+        n_action_features = self.n_params + self.n_curvature_features
+        constant = None if self.critic_ridge_intercept else self.value_map.constant_index
         return LSTDQCritic(
-            self.n_params + self.n_curvature_features,
+            n_action_features,
             self.value_map.n_features,
             gamma=gamma,
             ridge=ridge,
             forgetting=forgetting,
             recursive=recursive,
             reward_centering=reward_centering,
+            intercept=None if constant is None else n_action_features + constant,
         )
 
     def _register_critic_buffers(self) -> None:

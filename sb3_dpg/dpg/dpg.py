@@ -46,6 +46,8 @@ class DPG(LinearPolicyGradient):
     :param critic_window: trials of data the critic refits for the current θ
     :param critic_forgetting: forgetting factor of the carried critic statistics (with a window of 1)
     :param critic_reward_centering: fit the critic to centred rewards
+    :param critic_ridge_intercept: let the ridge shrink the baseline's constant too (the thesis's critic);
+        by default its weight is left unshrunk (see the critic page of the docs)
     :param critic_gamma_start: the critic's first discount, from which its horizon grows to ``gamma``'s
         over the first 30 % of the run (``None``: ``gamma`` throughout)
     :param critic_actions: ``"executed"`` (default): the critic fits the actions the env received,
@@ -74,6 +76,7 @@ class DPG(LinearPolicyGradient):
         critic_window: int = SHARED_DEFAULTS["critic_window"],
         critic_forgetting: float = SHARED_DEFAULTS["critic_forgetting"],
         critic_reward_centering: bool = SHARED_DEFAULTS["critic_reward_centering"],
+        critic_ridge_intercept: bool = SHARED_DEFAULTS["critic_ridge_intercept"],
         critic_gamma_start: float | None = SHARED_DEFAULTS["critic_gamma_start"],
         critic_actions: str = "executed",
         critic_instruments: str = "features",
@@ -92,6 +95,7 @@ class DPG(LinearPolicyGradient):
             critic_window=critic_window,
             critic_forgetting=critic_forgetting,
             critic_reward_centering=critic_reward_centering,
+            critic_ridge_intercept=critic_ridge_intercept,
             critic_gamma_start=critic_gamma_start,
             critic_actions=critic_actions,
             critic_instruments=critic_instruments,
@@ -129,6 +133,7 @@ class ADPG(DPG):
         critic_window: int = 1,
         critic_forgetting: float = 0.9,
         critic_reward_centering: bool = False,
+        critic_ridge_intercept: bool = True,
         critic_gamma_start: float | None = None,
         critic_actions: str = "behaviour",
         **kwargs: Any,
@@ -141,6 +146,7 @@ class ADPG(DPG):
             critic_window=critic_window,
             critic_forgetting=critic_forgetting,
             critic_reward_centering=critic_reward_centering,
+            critic_ridge_intercept=critic_ridge_intercept,
             critic_gamma_start=critic_gamma_start,
             critic_actions=critic_actions,
             **kwargs,

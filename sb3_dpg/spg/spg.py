@@ -51,6 +51,8 @@ class SPG(LinearPolicyGradient):
         weighted against the behaviour policy each was collected with)
     :param critic_forgetting: forgetting factor of the carried critic statistics (with a window of 1)
     :param critic_reward_centering: fit the critic to centred rewards
+    :param critic_ridge_intercept: let the ridge shrink the baseline's constant too (the thesis's critic);
+        by default its weight is left unshrunk (see the critic page of the docs)
     :param critic_gamma_start: the critic's first discount, from which its horizon grows to ``gamma``'s
         over the first 30 % of the run (``None``: ``gamma`` throughout)
     :param kwargs: see :class:`~sb3_dpg.common.base_class.LinearPolicyGradient`
@@ -86,6 +88,7 @@ class SPG(LinearPolicyGradient):
         critic_window: int = SHARED_DEFAULTS["critic_window"],
         critic_forgetting: float = SHARED_DEFAULTS["critic_forgetting"],
         critic_reward_centering: bool = SHARED_DEFAULTS["critic_reward_centering"],
+        critic_ridge_intercept: bool = SHARED_DEFAULTS["critic_ridge_intercept"],
         critic_gamma_start: float | None = SHARED_DEFAULTS["critic_gamma_start"],
         **kwargs: Any,
     ) -> None:
@@ -119,6 +122,7 @@ class SPG(LinearPolicyGradient):
             critic_window=critic_window,
             critic_forgetting=critic_forgetting,
             critic_reward_centering=critic_reward_centering,
+            critic_ridge_intercept=critic_ridge_intercept,
             critic_gamma_start=critic_gamma_start,
             **kwargs,
         )
@@ -189,6 +193,7 @@ class ASPG(SPG):
         critic_window: int = 1,
         critic_forgetting: float = 0.9,
         critic_reward_centering: bool = False,
+        critic_ridge_intercept: bool = True,
         critic_gamma_start: float | None = None,
         **kwargs: Any,
     ) -> None:
@@ -202,6 +207,7 @@ class ASPG(SPG):
             critic_window=critic_window,
             critic_forgetting=critic_forgetting,
             critic_reward_centering=critic_reward_centering,
+            critic_ridge_intercept=critic_ridge_intercept,
             critic_gamma_start=critic_gamma_start,
             **kwargs,
         )
