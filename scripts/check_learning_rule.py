@@ -46,7 +46,9 @@ The evidence behind the pieces of the shared learning rule, printed as tables.
    disjoint windows) the mean compatible weights lie from their true value 0, for critic windows of 3, 10
    (the default) and 40 trials, without reward centring, on the LQR without its process noise, with white
    noise of a fixed σ = 0.1, 0.2 and 0.4 instead of the default exploration, and with the data collected at
-   the gain 1.3 K* (the critic still evaluating K*, as a window of a learning run holds older θ's data).
+   the gain 1.3 K* (the critic still evaluating K*, as a window of a learning run holds older θ's data);
+   and with the baseline's constant shrunk by the ridge (the thesis's critic), at the default exploration,
+   at σ = 0.4 and without the process noise.
 10. **SPG's σ_π** (``policy_std``): SPG and NSPG with their defaults, whose σ_π follows the exploration's
    σ, and on-policy from a fixed σ_π = 0.5 (``policy_std=0.5, behaviour_std=None``, their default before and
    the thesis's sampling), 10 seeds paired, at the control benchmark's budgets and features: the gain error on
@@ -61,9 +63,16 @@ The evidence behind the pieces of the shared learning rule, printed as tables.
    returns), paired: the gain error on ``LQR4D-v0`` and ``LQR-v0`` (15k steps), and the mean return over 20
    deterministic episodes on Pendulum-v1, the Toy MDP, the Cart Pole, MountainCarContinuous-v0,
    InvertedPendulum-v5 and Swimmer-v5 at the control benchmark's budgets and features.
+13. **The constant in the ridge** (``critic_ridge_intercept``): NDPG and NSPG with their defaults, whose
+   critic leaves the baseline's constant out of the ridge, and with it shrunk as the thesis's critic does,
+   10 seeds paired: the gain error on ``LQR4D-v0`` and ``LQR-v0`` (15k steps), and the mean return over 20
+   deterministic episodes on Pendulum-v1, the Toy MDP, the Grid World, the Cart Pole,
+   MountainCarContinuous-v0, InvertedPendulum-v5 and Swimmer-v5 at the control benchmark's budgets.
+14. **The exploration's final σ**: NDPG with its defaults (the anneal ends at σ = 0.1) and with the anneal
+   ending at 0.3, 10 seeds paired, on part 13's tasks but Swimmer-v5 (the longest runs).
 
 About 90 minutes on 2 cores (part 5 about 12, part 6 about 7, part 7 about 20, part 8 about 4, part 9
-about 1, parts 10 and 11 about 8 each, part 12 about 6); needs the ``bench`` extra, as
+about 1, parts 10 and 11 about 8 each, part 12 about 6, part 13 about 12, part 14 about 6); needs the ``bench`` extra, as
 ``benchmarks/control.py`` does, whose task definitions (feature maps, the LQRs' γ) it reuses.
 """
 
@@ -422,6 +431,9 @@ def print_critic_error(pool: concurrent.futures.Executor) -> None:
         ({"behaviour_std": 0.2}, "window 10, white σ = 0.2"),
         ({"behaviour_std": 0.4}, "window 10, white σ = 0.4"),
         ({"behaviour_gain": 1.3}, "window 10, data at 1.3 K*"),
+        ({"critic_ridge_intercept": True}, "window 10, constant shrunk"),
+        ({"critic_ridge_intercept": True, "behaviour_std": 0.4}, "constant shrunk, σ = 0.4"),
+        ({"critic_ridge_intercept": True, "env_kwargs": {"noise_std": 0.0}}, "constant shrunk, no noise"),
     ):
         results = list(pool.map(critic_error_at_the_optimum, [kwargs] * 4, range(4)))
         errors, t_values = (np.array(column) for column in zip(*results, strict=True))
@@ -514,6 +526,74 @@ def print_iterate_averaging(pool: concurrent.futures.Executor, n_seeds: int = 10
             print(f"{env_id:<25} {budget:>6} {algorithm:<5} " + "   ".join(cells) + f"   mean - last {difference}")
 
 
+#: Part 13's tasks and budgets: the LQRs at 15k steps, and seven more of the control benchmark at its budgets.
+INTERCEPT_TASKS = (
+    ("LQR4D-v0", 15_000),
+    ("LQR-v0", 15_000),
+    *(
+        (env_id, control.TASKS[env_id].budget)
+        for env_id in (
+            "Pendulum-v1",
+            "ToyMDP-v0",
+            "GridWorldMDP-v0",
+            "CartPoleMDP-v0",
+            "MountainCarContinuous-v0",
+            "InvertedPendulum-v5",
+            "Swimmer-v5",
+        )
+    ),
+)
+
+
+def print_paired_variants(
+    pool: concurrent.futures.Executor,
+    variants: tuple[tuple[str, dict[str, Any]], tuple[str, dict[str, Any]]],
+    tasks: tuple[tuple[str, int], ...],
+    algorithms: tuple[str, ...],
+    n_seeds: int,
+) -> None:
+    """
+    Print each algorithm's results on ``tasks`` (env id, budget) with each of two variants (label, keyword
+    arguments), and their difference paired by seed: the gain error % on an LQR, else the mean return of 20
+    deterministic episodes (the benchmark's features).
+    """
+    n = n_seeds
+    (first, _), (second, _) = variants
+    for env_id, budget in tasks:
+        for algorithm in algorithms:
+            values = {}
+            for label, kwargs in variants:
+                if env_id.startswith("LQR"):
+                    runs = pool.map(lqr_gain_error, [env_id] * n, [budget] * n, [kwargs] * n, range(n), [algorithm] * n)
+                    values[label] = 100 * np.array(list(runs))
+                else:
+                    arguments = ([env_id] * n, [budget] * n, [kwargs] * n, range(n), [0] * n, [algorithm] * n)
+                    values[label] = np.array([means[0] for means in pool.map(final_returns, *arguments)])
+            cells = [f"{label} {_mean_and_ci(list(x))} ({x.min():.2f} / {x.max():.2f})" for label, x in values.items()]
+            difference = _mean_and_ci(list(values[first] - values[second]))
+            print(f"{env_id:<25} {budget:>6} {algorithm:<5} " + "   ".join(cells) + f"   {first} - {second} {difference}")
+
+
+def print_constant_in_the_ridge(pool: concurrent.futures.Executor, n_seeds: int = 10) -> None:
+    print(
+        f"13. The baseline's constant left out of the ridge (the default) or shrunk with the rest "
+        f"(critic_ridge_intercept=True); {n_seeds} seeds paired: gain error % on the LQRs, else the mean return "
+        "of 20 deterministic episodes (mean ± 95 % CI, min / max)"
+    )
+    variants = (("free", {}), ("shrunk", {"critic_ridge_intercept": True}))
+    print_paired_variants(pool, variants, INTERCEPT_TASKS, ("NDPG", "NSPG"), n_seeds)
+
+
+def print_final_width(pool: concurrent.futures.Executor, n_seeds: int = 10) -> None:
+    print(
+        f"14. The exploration's final σ: the default 0.1 against 0.3 (behaviour_std_kwargs=dict(final=0.3)), NDPG, "
+        f"{n_seeds} seeds paired: gain error % on the LQRs, else the mean return of 20 deterministic episodes "
+        "(mean ± 95 % CI, min / max)"
+    )
+    variants = (("0.1", {}), ("0.3", {"behaviour_std_kwargs": {"final": 0.3}}))
+    print_paired_variants(pool, variants, INTERCEPT_TASKS[:-1], ("NDPG",), n_seeds)
+
+
 def print_paired(
     pool: concurrent.futures.Executor,
     setting: str,
@@ -544,7 +624,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--seeds", type=int, default=6, help="seeds of parts 3 and 4 (part 1 runs 12, part 2 25)")
     parser.add_argument("--workers", type=int, default=2)
-    parser.add_argument("--parts", default="1,2,3,4,5,6,7,8,9,10,11,12", help="which tables to print, e.g. 1,3")
+    parser.add_argument("--parts", default="1,2,3,4,5,6,7,8,9,10,11,12,13,14", help="which tables to print, e.g. 1,3")
     args = parser.parse_args()
     parts = {int(part) for part in args.parts.split(",")}
     seeds = range(args.seeds)
@@ -562,6 +642,8 @@ def main() -> None:
             (10, lambda: print_spg_sigma(pool)),
             (11, lambda: print_spg_weights(pool)),
             (12, lambda: print_iterate_averaging(pool)),
+            (13, lambda: print_constant_in_the_ridge(pool)),
+            (14, lambda: print_final_width(pool)),
         ):
             if part in parts:
                 table()

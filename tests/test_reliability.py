@@ -494,6 +494,8 @@ def test_saved_model_fixture_still_loads_and_predicts() -> None:
     np.testing.assert_allclose(means, np.asarray(expected["mean_actions"]), rtol=1e-10, atol=1e-12)
     # The file holds the built-in evaluation of its version (eval_freq, eval_history, ...): dropped on load.
     assert not any(hasattr(model, name) for name in ("eval_freq", "n_eval_episodes", "eval_env", "eval_history", "_eval_rng"))
+    # It was trained while the ridge shrank every weight of the critic, and goes on so.
+    assert model.critic_ridge_intercept and model.policy.critic.intercept is None
     # Everything training needs came back too.
     model.set_env(gym.make("ToyMDP-v0"))
     model.learn(20, reset_num_timesteps=False)

@@ -314,6 +314,93 @@ def test_reward_centring_leaves_the_compatible_weights_unchanged_without_a_ridge
     assert abs(centred.value_weights[-1]) < abs(plain.value_weights[-1]) / 10  # the constant r̄/(1-γ) is gone
 
 
+def _system_with_a_constant(seed: int) -> tuple[np.ndarray, ...]:
+    """A batch without terminal states whose last baseline feature is the constant 1."""
+    rng = np.random.default_rng(seed)
+    compatible, value = rng.standard_normal((60, 3)), np.concatenate([rng.random((60, 2)), np.ones((60, 1))], axis=1)
+    next_value = np.concatenate([rng.random((60, 2)), np.ones((60, 1))], axis=1)
+    return compatible, value, next_value, rng.standard_normal(60)
+
+
+def test_a_free_intercept_makes_the_fit_invariant_to_a_shift_of_the_rewards() -> None:
+    # Ridge regression leaves its intercept unpenalised: then a shift c of every reward moves the constant's
+    # weight alone, by c/(1-γ). Shrunk with the rest, the constant holds less than that, and w takes up the rest.
+    compatible, value, next_value, rewards = _system_with_a_constant(6)
+    fits = {}
+    for intercept in (None, 5):
+        for shift in (0.0, 50.0):
+            critic = LSTDQCritic(3, 3, gamma=0.9, ridge=0.03, intercept=intercept)
+            fits[intercept, shift] = critic.fit(compatible, value, next_value, rewards + shift)
+    free, shifted = fits[5, 0.0], fits[5, 50.0]
+    np.testing.assert_allclose(shifted.compatible_weights, free.compatible_weights, rtol=1e-8, atol=1e-10)
+    np.testing.assert_allclose(shifted.value_weights[:2], free.value_weights[:2], rtol=1e-8, atol=1e-10)
+    assert shifted.value_weights[-1] - free.value_weights[-1] == pytest.approx(50.0 / (1.0 - 0.9), rel=1e-8)
+    shrunk, shrunk_shifted = fits[None, 0.0], fits[None, 50.0]
+    assert np.max(np.abs(shrunk_shifted.compatible_weights - shrunk.compatible_weights)) > 1e-3
+
+
+def test_the_intercept_is_shrunk_while_undiscounted() -> None:
+    # With γ = 1 and no terminal state TD does not determine the constant (its column of A is zero).
+    compatible, value, next_value, rewards = _system_with_a_constant(7)
+    free = LSTDQCritic(3, 3, gamma=1.0, ridge=0.03, intercept=5).fit(compatible, value, next_value, rewards)
+    shrunk = LSTDQCritic(3, 3, gamma=1.0, ridge=0.03).fit(compatible, value, next_value, rewards)
+    assert not free.fallback
+    np.testing.assert_array_equal(free.compatible_weights, shrunk.compatible_weights)
+
+
+def test_the_intercept_must_index_a_baseline_feature() -> None:
+    with pytest.raises(ValueError, match="intercept must index a baseline feature"):
+        LSTDQCritic(3, 3, gamma=0.9, intercept=2)
+
+
+def test_the_shared_defaults_leave_the_baselines_constant_out_of_the_ridge() -> None:
+    model = NDPG("ToyMDP-v0", seed=0)
+    policy = model.policy
+    action_features = policy.n_params + policy.n_curvature_features
+    assert policy.critic.intercept == action_features + policy.value_map.constant_index
+    observations = np.linspace(-3.0, 3.0, 7)[:, None]
+    assert np.all(policy.value_map(observations)[:, policy.value_map.constant_index] == 1.0)
+    # The thesis's critic, and the adaptive classes', shrink every weight; a baseline without a constant has none to free.
+    assert NDPG("ToyMDP-v0", seed=0, **NDPG.thesis_settings).policy.critic.intercept is None
+    assert ADPG("ToyMDP-v0", seed=0).policy.critic.intercept is None
+    no_constant = dict(features="linear", value_features="quadratic", value_features_kwargs=dict(bias=False))
+    assert NDPG("LQR1D-v0", seed=0, policy_kwargs=no_constant).policy.critic.intercept is None
+
+
+def _held_at_the_optimum(seed: int, critic_ridge_intercept: bool) -> float:
+    """:return: the largest |t| of the mean compatible weights of NDPG's fits on ``LQR4D-v0`` held at ``K*`` (true w = 0)"""
+
+    class HeldAtTheOptimum(NDPG):
+        def train(self) -> None:
+            self.policy.theta[:] = target
+            super().train()
+            weights.append(self._pending_diagnostics[1].compatible_weights[: self.policy.n_params].copy())
+            self.policy.theta[:] = target
+
+    env = gym.make("LQR4D-v0")
+    lqr_features = dict(features="linear", features_kwargs=dict(bias=False), value_features="quadratic")
+    model = HeldAtTheOptimum(
+        env,
+        seed=seed,
+        behaviour_std=0.4,
+        critic_gamma_start=None,
+        critic_ridge_intercept=critic_ridge_intercept,
+        policy_kwargs={**lqr_features, "value_features_kwargs": dict(linear_terms=False)},
+    )
+    target = (-optimal_gain(env.unwrapped, model.gamma).gain / model.policy.action_half_width[:, None]).ravel()
+    weights: list[np.ndarray] = []
+    model.learn(210 * 50)
+    disjoint = np.array(weights[10::10])  # fits on disjoint windows of 10 trials
+    return float(np.max(np.abs(disjoint.mean(axis=0) / (disjoint.std(axis=0, ddof=1) / np.sqrt(len(disjoint))))))
+
+
+def test_a_shrunk_constant_biases_the_compatible_weights_at_the_lqr_optimum() -> None:
+    # On an LQR the critic's features represent Q exactly, so at the Riccati gain the true w is 0. With the
+    # constant in the ridge, the mean w of 20 disjoint windows sits more than 4 standard errors off 0; free, it does not.
+    assert _held_at_the_optimum(0, critic_ridge_intercept=False) < 3.0
+    assert _held_at_the_optimum(0, critic_ridge_intercept=True) > 4.0
+
+
 def _terminating_system(seed: int) -> tuple[np.ndarray, ...]:
     """A batch with a constant baseline feature whose every fifth transition ends in a terminal state."""
     rng = np.random.default_rng(seed)

@@ -649,8 +649,8 @@ class LinearFeatures(FeatureMap):
         ``s'`` is all the critic says about the future. With ``ψ = [s, 1]`` that gradient is the constant
         ``v``: at every state the critic asks the policy to push the next state further along ``v``, a
         direction with no maximum. On HalfCheetah-v5 NDPG so learned large actions that hold a posture and
-        earn only the control cost (-156.6 after 50k steps, 5 seeds, against -0.1 untrained); with the
-        quadratic baseline, 79.9, the lowest seed -8.4 (``benchmarks/held_out.py``). On InvertedPendulum-v5,
+        earn only the control cost (-182.9 after 50k steps, 5 seeds, against -0.1 untrained); with the
+        quadratic baseline, 266.2, the lowest seed -9.0 (``benchmarks/held_out.py``). On InvertedPendulum-v5,
         whose value comes from termination, the linear baseline did better; pass ``value_features="policy"``
         for it (``docs/site/features.md`` has the measurements).
         """
