@@ -268,7 +268,9 @@ CHOSEN_ON = (
     " LQR4D-v0, InvertedPendulum-v5, Swimmer-v5, MountainCarContinuous-v0, Pendulum-v1 and the 1-D and 2-D LQRs "
     "(parts 6-8); SPG's and NSPG's σ_π following the exploration on the three LQRs, ToyMDP-v0, GridWorldMDP-v0, "
     "CartPoleMDP-v0, MountainCarContinuous-v0, InvertedPendulum-v5, Swimmer-v5 and Pendulum-v1 (part 10), and "
-    "their samples fitted unweighted on the same tasks (part 11)"
+    "their samples fitted unweighted on the same tasks (part 11); the critic's constant outside the ridge on "
+    "LQR4D-v0 held at its optimum (part 9) and on LQR4D-v0, the random LQR-v0, Pendulum-v1, ToyMDP-v0, "
+    "GridWorldMDP-v0, CartPoleMDP-v0, MountainCarContinuous-v0, InvertedPendulum-v5 and Swimmer-v5 (part 13)"
 )
 #: Learning-curve points after the one at step 0.
 CURVE_POINTS = 10

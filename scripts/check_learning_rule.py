@@ -71,8 +71,8 @@ The evidence behind the pieces of the shared learning rule, printed as tables.
 14. **The exploration's final σ**: NDPG with its defaults (the anneal ends at σ = 0.1) and with the anneal
    ending at 0.3, 10 seeds paired, on part 13's tasks but Swimmer-v5 (the longest runs).
 
-About 90 minutes on 2 cores (part 5 about 12, part 6 about 7, part 7 about 20, part 8 about 4, part 9
-about 1, parts 10 and 11 about 8 each, part 12 about 6, part 13 about 12, part 14 about 6); needs the ``bench`` extra, as
+About 55 minutes on 2 cores in the last full run (part 13 about 9, parts 10 and 11 about 8 each, part 4
+about 6, parts 7 and 12 about 5, part 5 about 4, the others 3 or less); needs the ``bench`` extra, as
 ``benchmarks/control.py`` does, whose task definitions (feature maps, the LQRs' γ) it reuses.
 """
 
