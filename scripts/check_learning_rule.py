@@ -456,13 +456,19 @@ SPG_TASKS = (
 )
 
 
+def _at_benchmark_budgets(env_ids: tuple[str, ...]) -> tuple[tuple[str, int], ...]:
+    """:return: each env id with the control benchmark's budget for it"""
+    return tuple((env_id, control.TASKS[env_id].budget) for env_id in env_ids)
+
+
 def print_spg_sigma(pool: concurrent.futures.Executor, n_seeds: int = 10) -> None:
     print(
         f"10. SPG's σ_π: following the exploration (the default) or fixed at 0.5, on-policy; {n_seeds} seeds, paired, "
         "the control benchmark's budgets and features: gain error % on the LQRs, else the mean return of 20 "
         "deterministic episodes (mean ± 95 % CI, min / max)"
     )
-    print_spg_paired(pool, (({}, "follows"), (control.SPG_ON_POLICY, "σ_π=0.5")), n_seeds)
+    variants = (("follows", {}), ("σ_π=0.5", control.SPG_ON_POLICY))
+    print_paired_variants(pool, variants, _at_benchmark_budgets(SPG_TASKS), ("SPG", "NSPG"), n_seeds)
 
 
 def print_spg_weights(pool: concurrent.futures.Executor, n_seeds: int = 10) -> None:
@@ -471,29 +477,8 @@ def print_spg_weights(pool: concurrent.futures.Executor, n_seeds: int = 10) -> N
         "paired, the control benchmark's budgets and features: gain error % on the LQRs, else the mean return of 20 "
         "deterministic episodes (mean ± 95 % CI, min / max)"
     )
-    print_spg_paired(pool, (({}, "unweighted"), ({"importance_weighting": True}, "weighted")), n_seeds)
-
-
-def print_spg_paired(
-    pool: concurrent.futures.Executor, variants: tuple[tuple[dict[str, Any], str], ...], n_seeds: int
-) -> None:
-    """Print SPG's and NSPG's results on :data:`SPG_TASKS` with each of two settings, and their difference paired by seed."""
-    seeds, n = range(n_seeds), n_seeds
-    for env_id in SPG_TASKS:
-        task = control.TASKS[env_id]
-        for algorithm in ("SPG", "NSPG"):
-            values = {}
-            for kwargs, label in variants:
-                if task.group == "lqr":  # lqr_gain_error's features are the benchmark's LQR features
-                    runs = pool.map(lqr_gain_error, [env_id] * n, [task.budget] * n, [kwargs] * n, seeds, [algorithm] * n)
-                    values[label] = 100 * np.array(list(runs))
-                else:
-                    arguments = ([env_id] * n, [task.budget] * n, [kwargs] * n, seeds, [0] * n, [algorithm] * n)
-                    values[label] = np.array([means[0] for means in pool.map(final_returns, *arguments)])
-            cells = [f"{label} {_mean_and_ci(list(x))} ({x.min():.2f} / {x.max():.2f})" for label, x in values.items()]
-            first, second = (label for _, label in variants)
-            difference = _mean_and_ci(list(values[first] - values[second]))
-            print(f"{env_id:<25} {algorithm:<5} " + "   ".join(cells) + f"   difference {difference}")
+    variants = (("unweighted", {}), ("weighted", {"importance_weighting": True}))
+    print_paired_variants(pool, variants, _at_benchmark_budgets(SPG_TASKS), ("SPG", "NSPG"), n_seeds)
 
 
 #: Part 12's tasks and budgets: the benchmark's, and the LQRs at the 15k steps of issue 10's gain target.
@@ -530,9 +515,8 @@ def print_iterate_averaging(pool: concurrent.futures.Executor, n_seeds: int = 10
 INTERCEPT_TASKS = (
     ("LQR4D-v0", 15_000),
     ("LQR-v0", 15_000),
-    *(
-        (env_id, control.TASKS[env_id].budget)
-        for env_id in (
+    *_at_benchmark_budgets(
+        (
             "Pendulum-v1",
             "ToyMDP-v0",
             "GridWorldMDP-v0",

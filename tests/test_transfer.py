@@ -304,22 +304,21 @@ def test_ndpg_does_not_freeze_with_theta_thrown_out_of_the_box() -> None:
 # ------------------------------------------------------------------------------------------ the critic
 
 
-def test_reward_centring_leaves_the_compatible_weights_unchanged_without_a_ridge() -> None:
-    rng = np.random.default_rng(3)
-    compatible, value = rng.standard_normal((60, 3)), np.concatenate([rng.random((60, 2)), np.ones((60, 1))], axis=1)
-    next_value, rewards = np.concatenate([rng.random((60, 2)), np.ones((60, 1))], axis=1), rng.standard_normal(60) + 50
-    plain = LSTDQCritic(3, 3, gamma=0.9, ridge=0.0).fit(compatible, value, next_value, rewards)
-    centred = LSTDQCritic(3, 3, gamma=0.9, ridge=0.0, reward_centering=True).fit(compatible, value, next_value, rewards)
-    np.testing.assert_allclose(centred.compatible_weights, plain.compatible_weights, rtol=1e-8, atol=1e-10)
-    assert abs(centred.value_weights[-1]) < abs(plain.value_weights[-1]) / 10  # the constant r̄/(1-γ) is gone
-
-
 def _system_with_a_constant(seed: int) -> tuple[np.ndarray, ...]:
     """A batch without terminal states whose last baseline feature is the constant 1."""
     rng = np.random.default_rng(seed)
     compatible, value = rng.standard_normal((60, 3)), np.concatenate([rng.random((60, 2)), np.ones((60, 1))], axis=1)
     next_value = np.concatenate([rng.random((60, 2)), np.ones((60, 1))], axis=1)
     return compatible, value, next_value, rng.standard_normal(60)
+
+
+def test_reward_centring_leaves_the_compatible_weights_unchanged_without_a_ridge() -> None:
+    compatible, value, next_value, rewards = _system_with_a_constant(3)
+    rewards = rewards + 50
+    plain = LSTDQCritic(3, 3, gamma=0.9, ridge=0.0).fit(compatible, value, next_value, rewards)
+    centred = LSTDQCritic(3, 3, gamma=0.9, ridge=0.0, reward_centering=True).fit(compatible, value, next_value, rewards)
+    np.testing.assert_allclose(centred.compatible_weights, plain.compatible_weights, rtol=1e-8, atol=1e-10)
+    assert abs(centred.value_weights[-1]) < abs(plain.value_weights[-1]) / 10  # the constant r̄/(1-γ) is gone
 
 
 def test_a_free_intercept_makes_the_fit_invariant_to_a_shift_of_the_rewards() -> None:
@@ -403,9 +402,8 @@ def test_a_shrunk_constant_biases_the_compatible_weights_at_the_lqr_optimum() ->
 
 def _terminating_system(seed: int) -> tuple[np.ndarray, ...]:
     """A batch with a constant baseline feature whose every fifth transition ends in a terminal state."""
-    rng = np.random.default_rng(seed)
-    compatible, value = rng.standard_normal((60, 3)), np.concatenate([rng.random((60, 2)), np.ones((60, 1))], axis=1)
-    next_value, rewards = np.concatenate([rng.random((60, 2)), np.ones((60, 1))], axis=1), rng.standard_normal(60) + 50
+    compatible, value, next_value, rewards = _system_with_a_constant(seed)
+    rewards = rewards + 50
     terminal = np.arange(60) % 5 == 4
     next_value[terminal] = 0.0
     return compatible, value, next_value, rewards, terminal
