@@ -70,6 +70,8 @@ The evidence behind the pieces of the shared learning rule, printed as tables.
    MountainCarContinuous-v0, InvertedPendulum-v5 and Swimmer-v5 at the control benchmark's budgets.
 14. **The exploration's final σ**: NDPG with its defaults (the anneal ends at σ = 0.1) and with the anneal
    ending at 0.3, 10 seeds paired, on part 13's tasks but Swimmer-v5 (the longest runs).
+15. **The anneal's length**: NDPG with its defaults (the anneal ends, and the averaging starts, at half the
+   planned trials) and with both at 0.3, which leaves the average more trials, 10 seeds paired, on part 14's tasks.
 
 About 55 minutes on 2 cores in the last full run (part 13 about 9, parts 10 and 11 about 8 each, part 4
 about 6, parts 7 and 12 about 5, part 5 about 4, the others 3 or less); needs the ``bench`` extra, as
@@ -578,6 +580,17 @@ def print_final_width(pool: concurrent.futures.Executor, n_seeds: int = 10) -> N
     print_paired_variants(pool, variants, INTERCEPT_TASKS[:-1], ("NDPG",), n_seeds)
 
 
+def print_anneal_length(pool: concurrent.futures.Executor, n_seeds: int = 10) -> None:
+    print(
+        f"15. The anneal's length and the averaging's start: both at the default 0.5 of the planned trials against "
+        f"both at 0.3 (behaviour_std_kwargs=dict(fraction=0.3), step_rule_kwargs=dict(averaging_start=0.3)), NDPG, "
+        f"{n_seeds} seeds paired: gain error % on the LQRs, else the mean return of 20 deterministic episodes "
+        "(mean ± 95 % CI, min / max)"
+    )
+    earlier = {"behaviour_std_kwargs": {"fraction": 0.3}, "step_rule_kwargs": {"averaging_start": 0.3}}
+    print_paired_variants(pool, (("0.5", {}), ("0.3", earlier)), INTERCEPT_TASKS[:-1], ("NDPG",), n_seeds)
+
+
 def print_paired(
     pool: concurrent.futures.Executor,
     setting: str,
@@ -608,7 +621,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--seeds", type=int, default=6, help="seeds of parts 3 and 4 (part 1 runs 12, part 2 25)")
     parser.add_argument("--workers", type=int, default=2)
-    parser.add_argument("--parts", default="1,2,3,4,5,6,7,8,9,10,11,12,13,14", help="which tables to print, e.g. 1,3")
+    parser.add_argument("--parts", default="1,2,3,4,5,6,7,8,9,10,11,12,13,14,15", help="which tables to print, e.g. 1,3")
     args = parser.parse_args()
     parts = {int(part) for part in args.parts.split(",")}
     seeds = range(args.seeds)
@@ -628,6 +641,7 @@ def main() -> None:
             (12, lambda: print_iterate_averaging(pool)),
             (13, lambda: print_constant_in_the_ridge(pool)),
             (14, lambda: print_final_width(pool)),
+            (15, lambda: print_anneal_length(pool)),
         ):
             if part in parts:
                 table()

@@ -8,6 +8,9 @@ check them with another (same machine: other BLAS builds may round differently):
     python scripts/fingerprints.py --write scripts/fingerprints.json   # e.g. on the commit before
     python scripts/fingerprints.py --check scripts/fingerprints.json   # after: prints any difference
 
+A difference prints the relative difference of the final greedy returns too: another machine's rounding
+moves them by about 1e-8 or less, a change of what is learned by far more.
+
 ``scripts/fingerprints.json`` was written by commit 31e0482 (before the hot-path work of issue 5); the case
 "DPG linear features, quadratic baseline" was added when linear features got that default baseline. The
 cases run each class on its ``thesis_settings`` (the settings of the thesis's reproduction, which the
@@ -109,9 +112,20 @@ def main(argv: list[str] | None = None) -> int:
     expected = json.loads(args.check.read_text())
     differ = [name for name in CASES if prints[name] != expected.get(name)]
     for name in differ:
-        print(f"DIFFERS {name}: {prints[name]} != {expected.get(name)}")
+        print(f"DIFFERS {name}: {prints[name]} != {expected.get(name)}{_return_difference(prints[name], expected.get(name))}")
     print(f"{len(CASES) - len(differ)} of {len(CASES)} identical")
     return 1 if differ else 0
+
+
+def _return_difference(found: dict[str, Any], recorded: dict[str, Any] | None) -> str:
+    """
+    :return: the relative difference of the final greedy returns, for telling a change of what is learned
+        from the rounding of another machine or BLAS build (about 1e-8 or less after these runs)
+    """
+    if recorded is None or found["final_return"] is None or not recorded.get("final_return"):
+        return ""
+    difference = abs(found["final_return"] - recorded["final_return"]) / abs(recorded["final_return"])
+    return f" (final return off by a relative {difference:.1e})"
 
 
 if __name__ == "__main__":

@@ -121,6 +121,20 @@ def test_callable_features_checks_output_shape() -> None:
         CallableFeatures(lambda s: s, n_features=0)
 
 
+def test_callable_features_can_name_their_constant() -> None:
+    quadratic = CallableFeatures(lambda s: np.concatenate([s**2, np.ones_like(s)], axis=1), n_features=2, constant_index=-1)
+    assert (quadratic.constant_index, quadratic.has_constant) == (1, True)
+    np.testing.assert_array_equal(quadratic(np.array([[2.0], [3.0]])), [[4.0, 1.0], [9.0, 1.0]])
+    assert CallableFeatures(lambda s: s, n_features=1).constant_index is None
+    for bad in (2, -3, 1.0):
+        with pytest.raises(ValueError, match=r"constant_index must name one of the 2 feature columns"):
+            CallableFeatures(lambda s: s, n_features=2, constant_index=bad)
+    # The column named must be constant: otherwise the critic would leave a real feature's weight unshrunk.
+    misnamed = CallableFeatures(lambda s: np.concatenate([s**2, np.ones_like(s)], axis=1), n_features=2, constant_index=0)
+    with pytest.raises(ValueError, match=r"column 0 \(constant_index\) is not constant: it ranges over \[4\.0, 9\.0\]"):
+        misnamed(np.array([[2.0], [3.0]]))
+
+
 def test_with_bias_extends_base_map() -> None:
     rbf = RBFFeatures(low=[0.0], high=[1.0], n_centres=3)
     extended = WithBias(rbf)

@@ -477,6 +477,40 @@ def test_zip_that_is_not_a_model_fails_clearly(tmp_path: Path) -> None:
         DPG.load(path)
 
 
+def test_a_file_of_the_other_estimator_fails_clearly_and_one_of_the_same_loads(tmp_path: Path) -> None:
+    NDPG("ToyMDP-v0", seed=0).save(tmp_path / "ndpg.zip")
+    other_estimator = r"LinearDeterministicPolicy, and SPG runs LinearGaussianPolicy: .*\(DPG, NDPG, ADPG, ANDPG\)"
+    with pytest.raises(ValueError, match=other_estimator):
+        SPG.load(tmp_path / "ndpg.zip")
+    # Another class of the same estimator loads it, with the file's settings (SB3's load keeps the saved attributes).
+    assert DPG.load(tmp_path / "ndpg.zip").direction == "natural"
+
+
+def test_a_file_of_another_library_fails_clearly(tmp_path: Path) -> None:
+    from stable_baselines3 import TD3
+
+    TD3("MlpPolicy", "Pendulum-v1", policy_kwargs=dict(net_arch=[4])).save(tmp_path / "td3.zip")
+    with pytest.raises(ValueError, match=r"TD3Policy, and NDPG runs .*saved by another algorithm: .*TD3\.load"):
+        NDPG.load(tmp_path / "td3.zip")
+
+
+@pytest.mark.parametrize(
+    ("policy_kwargs", "match"),
+    [
+        (dict(net_arch=[64, 64]), r"\['net_arch'\] is not an argument of LinearDeterministicPolicy.*no network"),
+        (dict(feature="rbf"), r"\(did you mean: 'feature' -> 'features'\?\); it takes \['features', "),
+    ],
+)
+def test_policy_arguments_the_policy_lacks_fail_at_construction(policy_kwargs: dict, match: str) -> None:
+    with pytest.raises(TypeError, match=match):
+        NDPG("ToyMDP-v0", policy_kwargs=policy_kwargs)
+
+
+def test_a_network_policy_name_fails_clearly() -> None:
+    with pytest.raises(ValueError, match=r"Policy 'MlpPolicy' unknown: NDPG takes 'LinearPolicy'"):
+        NDPG("MlpPolicy", "ToyMDP-v0")
+
+
 def test_saved_model_fixture_still_loads_and_predicts() -> None:
     # A file saved by an earlier version: if this fails, the saved format changed (see make_fixture.py).
     expected = json.loads((FIXTURES / "ndpg_toy_v1.json").read_text())

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import pickle
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -364,6 +365,25 @@ def test_the_shared_defaults_leave_the_baselines_constant_out_of_the_ridge() -> 
     assert ADPG("ToyMDP-v0", seed=0).policy.critic.intercept is None
     no_constant = dict(features="linear", value_features="quadratic", value_features_kwargs=dict(bias=False))
     assert NDPG("LQR1D-v0", seed=0, policy_kwargs=no_constant).policy.critic.intercept is None
+
+
+def test_a_callable_baseline_that_names_its_constant_leaves_it_out_of_the_ridge() -> None:
+    # The LQR of issue 10 as a user writes it: linear policy features, the baseline [s², 1] as a function.
+    def squares_and_one(observations: np.ndarray) -> np.ndarray:
+        return np.concatenate([observations**2, np.ones((len(observations), 1))], axis=1)
+
+    def model(**value_features_kwargs: Any) -> NDPG:
+        policy_kwargs = dict(
+            features="linear",
+            features_kwargs=dict(bias=False),
+            value_features=squares_and_one,
+            value_features_kwargs=dict(n_features=2, **value_features_kwargs),
+        )
+        return NDPG("LQR1D-v0", seed=0, policy_kwargs=policy_kwargs)
+
+    named = model(constant_index=1).policy
+    assert named.critic.intercept == named.n_params + named.n_curvature_features + 1
+    assert model().policy.critic.intercept is None
 
 
 def _held_at_the_optimum(seed: int, critic_ridge_intercept: bool) -> float:

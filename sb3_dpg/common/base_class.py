@@ -157,6 +157,43 @@ def check_argument_names(cls: type[LinearPolicyGradient], names: Iterable[str], 
         )
 
 
+#: SB3 policy arguments for networks, which a linear policy does not have.
+_NETWORK_ARGUMENTS = frozenset(
+    {"net_arch", "activation_fn", "features_extractor_class", "features_extractor_kwargs", "optimizer_class", "n_critics"}
+)
+
+
+def _check_policy_arguments(
+    policy_class: type[BasePolicy], policy_kwargs: dict[str, Any], set_by_algorithm: Iterable[str]
+) -> None:
+    """
+    Fail on ``policy_kwargs`` the policy does not take, before it is built, naming the arguments it takes.
+
+    :param policy_class: the policy the algorithm builds
+    :param policy_kwargs: the user's ``policy_kwargs``
+    :param set_by_algorithm: the policy's arguments that the algorithm passes from its own (not listed as
+        the policy's in the message)
+    """
+    if not (isinstance(policy_class, type) and issubclass(policy_class, LinearPolicy)):
+        return  # a policy of another kind checks its own arguments
+    accepted = {parameter.name for parameter in init_parameters(policy_class, top=LinearPolicy)}
+    accepted -= {"observation_space", "action_space", "lr_schedule"}
+    unknown = sorted(str(name) for name in policy_kwargs if name not in accepted)
+    if not unknown:
+        return
+    network = (
+        " sb3-dpg's policies are linear in a feature map, with no network: choose the map with features=... "
+        "(e.g. features='rbf', features_kwargs=dict(n_centres=...)), and the critic's baseline with value_features=..."
+        if _NETWORK_ARGUMENTS & set(unknown)
+        else ""
+    )
+    raise TypeError(
+        f"policy_kwargs {unknown} {'is not an argument' if len(unknown) == 1 else 'are not arguments'} of "
+        f"{policy_class.__name__}{_close_matches(unknown, accepted)}; it takes {sorted(accepted - set(set_by_algorithm))} "
+        f"(the algorithm sets the rest from its own arguments).{network}"
+    )
+
+
 class NonFiniteDataError(RuntimeError):
     """The environment returned a non-finite observation or reward."""
 
@@ -191,16 +228,58 @@ def check_model_file(path: str | pathlib.Path | io.BufferedIOBase) -> None:
         )
 
 
-def _legacy_attributes(path: str | pathlib.Path | io.BufferedIOBase) -> dict[str, Any]:
+def _saved_data(path: str | pathlib.Path | io.BufferedIOBase, custom_objects: dict[str, Any] | None) -> dict[str, Any]:
+    """:return: the ``data`` of a model file (its attributes), leaving a stream where it was"""
+    position = path.tell() if isinstance(path, io.BufferedIOBase) else None
+    data, _, _ = load_from_zip_file(path, device="cpu", load_data=True, custom_objects=custom_objects, print_system_info=False)
+    if position is not None:
+        path.seek(position)  # type: ignore[union-attr]
+    return data or {}
+
+
+def _policy_family(policy: Any) -> type | None:
     """
+    :return: the policy class right below :class:`LinearPolicy` that ``policy`` derives from -- one per
+        gradient estimator (the deterministic and the Gaussian policy) -- or ``None`` for a policy that is
+        not an sb3-dpg one
+    """
+    if not (isinstance(policy, type) and issubclass(policy, LinearPolicy)):
+        return None
+    return next((klass for klass in policy.__mro__ if LinearPolicy in klass.__bases__), LinearPolicy)
+
+
+def _check_saved_policy(cls: type[LinearPolicyGradient], saved: Any, where: Any) -> None:
+    """
+    Fail with a clear error when a model file holds a policy that ``cls`` cannot run: one of the other
+    gradient estimator, or another library's (SB3 would fail constructing it, on an argument it lacks).
+
+    :param cls: the class ``load`` was called on
+    :param saved: the file's ``policy_class``
+    :param where: the file, for the message
+    """
+    expected = cls.policy_aliases.get("LinearPolicy")
+    if not isinstance(saved, type) or expected is None or _policy_family(saved) is _policy_family(expected):
+        return  # a class that did not unpickle is SB3's to report
+    family = _policy_family(saved)
+    if family is None:
+        hint = "it was saved by another algorithm: load it with that algorithm's class (e.g. stable_baselines3.TD3.load)"
+    else:
+        from sb3_dpg import ALGORITHMS  # the public classes; the package imports this module first
+
+        owners = [name for name, klass in ALGORITHMS.items() if _policy_family(klass.policy_aliases["LinearPolicy"]) is family]
+        hint = f"load it with the class of its gradient estimator ({', '.join(owners)}), e.g. {owners[0]}.load"
+    raise ValueError(
+        f"{where} holds a model whose policy is {saved.__module__}.{saved.__qualname__}, and {cls.__name__} runs "
+        f"{expected.__name__}: {hint}"
+    )
+
+
+def _legacy_attributes(data: dict[str, Any]) -> dict[str, Any]:
+    """
+    :param data: a model file's attributes
     :return: the values a model file written before the critic window, reward centring and exploration
         rules existed implies for them (SB3 would otherwise keep the constructor's current defaults)
     """
-    position = path.tell() if isinstance(path, io.BufferedIOBase) else None
-    data, _, _ = load_from_zip_file(path, device="cpu", load_data=True, print_system_info=False)
-    if position is not None:
-        path.seek(position)  # type: ignore[union-attr]
-    data = data or {}
     legacy: dict[str, Any] = {}
     if "critic_window" not in data:
         legacy.update(critic_window=1, critic_reward_centering=False)
@@ -472,6 +551,16 @@ class LinearPolicyGradient(BaseAlgorithm):
         """
         return frozenset(parameter.name for parameter in init_parameters(cls, top=LinearPolicyGradient))
 
+    def _get_policy_from_name(self, policy_name: str) -> type[BasePolicy]:
+        if policy_name not in self.policy_aliases:
+            name = type(self).__name__
+            raise ValueError(
+                f"Policy {policy_name!r} unknown: {name} takes 'LinearPolicy' (the default: {name}(env) may leave it "
+                "out) or a LinearPolicy subclass. Its policy is linear in a feature map, not a network: choose the "
+                "map with policy_kwargs=dict(features=...)"
+            )
+        return super()._get_policy_from_name(policy_name)
+
     @classmethod
     def _is_policy(cls, policy: Any) -> bool:
         if isinstance(policy, str):
@@ -537,8 +626,10 @@ class LinearPolicyGradient(BaseAlgorithm):
             self._behaviour_noise = BlockNormalNoise(legacy_generator)
         if self._behaviour_noise is None:  # a loaded model keeps its generators' state
             self.set_random_seed(self.seed)
+        from_algorithm = self._policy_kwargs()
+        _check_policy_arguments(self.policy_class, self.policy_kwargs, from_algorithm)
         self.policy = self.policy_class(  # type: ignore[assignment]
-            self.observation_space, self.action_space, None, **{**self._policy_kwargs(), **self.policy_kwargs}
+            self.observation_space, self.action_space, None, **{**from_algorithm, **self.policy_kwargs}
         )
         self._trial_buffer = TrialBuffer(self.policy.feature_map)
         self._pending_diagnostics: tuple[StepUpdate, CriticFit, int] | None = None
@@ -570,7 +661,9 @@ class LinearPolicyGradient(BaseAlgorithm):
         **kwargs: Any,
     ) -> SelfLinearPolicyGradient:
         """
-        SB3's ``load``, after checking that ``path`` is a model file at all (see :func:`check_model_file`).
+        SB3's ``load``, after checking that ``path`` is a model file at all (see :func:`check_model_file`)
+        and that its policy is one this class runs (a DPG file loads with any class of the deterministic
+        estimator, an SPG file with any of the stochastic one).
 
         :param path: the file written by ``save`` (``.zip`` may be omitted) or an open binary stream
         :param env: the environment to run on (``None`` for prediction only; ``set_env`` adds one later)
@@ -578,7 +671,9 @@ class LinearPolicyGradient(BaseAlgorithm):
         :return: the loaded model
         """
         check_model_file(path)
-        return super().load(path, env=env, **{**_legacy_attributes(path), **kwargs})
+        data = _saved_data(path, kwargs.get("custom_objects"))
+        _check_saved_policy(cls, data.get("policy_class"), getattr(path, "name", path))
+        return super().load(path, env=env, **{**_legacy_attributes(data), **kwargs})
 
     @property
     def behaviour_scale(self) -> float:

@@ -666,14 +666,32 @@ class CallableFeatures(FeatureMap):
     :param function: the feature function (must be picklable by cloudpickle to save the model)
     :param n_features: its output width
     :param has_constant: whether a constant is in the span of its features (see :attr:`FeatureMap.has_constant`)
+    :param constant_index: the column that is a constant (negative counts from the end, as in numpy):
+        as a baseline, the critic's ridge then leaves its weight unshrunk (``critic_ridge_intercept``), and
+        a constant is in the span (``has_constant``). Each call checks that the column is constant.
+        ``None``: no column is named, and the ridge shrinks every weight
     """
 
-    def __init__(self, function: Callable[[np.ndarray], np.ndarray], n_features: int, has_constant: bool = False) -> None:
+    def __init__(
+        self,
+        function: Callable[[np.ndarray], np.ndarray],
+        n_features: int,
+        has_constant: bool = False,
+        constant_index: int | None = None,
+    ) -> None:
         if n_features < 1:
             raise ValueError(f"n_features must be >= 1, got {n_features}")
+        if constant_index is not None and not (
+            isinstance(constant_index, (int, np.integer)) and -n_features <= constant_index < n_features
+        ):
+            raise ValueError(
+                f"constant_index must name one of the {n_features} feature columns (an integer in "
+                f"[{-n_features}, {n_features})), got {constant_index!r}"
+            )
         self.function = function
         self.n_features = int(n_features)
-        self.has_constant = bool(has_constant)
+        self.constant_index = None if constant_index is None else int(constant_index) % self.n_features
+        self.has_constant = bool(has_constant) or self.constant_index is not None
 
     def __call__(self, observations: np.ndarray) -> np.ndarray:
         features = np.asarray(self.function(np.asarray(observations, dtype=np.float64)), dtype=np.float64)
@@ -681,6 +699,13 @@ class CallableFeatures(FeatureMap):
             raise ValueError(
                 f"The feature function returned shape {features.shape}, expected {(len(observations), self.n_features)}"
             )
+        if self.constant_index is not None and len(features):
+            column = features[:, self.constant_index]
+            if not np.all(column == column[0]):
+                raise ValueError(
+                    f"The feature function's column {self.constant_index} (constant_index) is not constant: it ranges "
+                    f"over [{column.min()}, {column.max()}]. Name the constant column, or pass constant_index=None."
+                )
         return features
 
 

@@ -107,8 +107,10 @@ class LSTDQCritic:
         self.b = np.zeros(size)
         self.A_inv = np.eye(size) / ridge if recursive else np.zeros((0, 0))
         self._ridge_matrix = ridge * np.eye(size)  # λI
-        self._ridge_free_intercept = self._ridge_matrix.copy()
+        # λI without the intercept's entry (the same matrix where there is no intercept).
+        self._ridge_free_intercept = self._ridge_matrix
         if intercept is not None:
+            self._ridge_free_intercept = self._ridge_matrix.copy()
             self._ridge_free_intercept[intercept, intercept] = 0.0
         self.weights = np.zeros(size)
         self.reward_centering = reward_centering
