@@ -183,6 +183,9 @@ def test_usage_errors(tmp_path, capsys):
     with pytest.raises(SystemExit) as error:
         main(["train", "SPG", "ToyMDP-v0", "--param", "behaviour_sd=0.2", "--out", str(tmp_path)])
     assert error.value.code == 2 and "'behaviour_sd' -> 'behaviour_std'" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as error:
+        main(["train", "NDPG", "ToyMDP-v0", "--param", "policy_kwargs={'feature': 'rbf'}", "--out", str(tmp_path)])
+    assert error.value.code == 2 and "'feature' -> 'features'" in capsys.readouterr().err
     assert not any(tmp_path.iterdir())  # every error came before a run
     with pytest.raises(SystemExit) as error:
         main(["train", "DPG", "ToyMDP-v0", "--timesteps", "0", "--out", str(tmp_path)])
@@ -220,8 +223,12 @@ def test_config_file(tmp_path):
     [
         ("Pendulm-v1:\n  n_timesteps: 1000\n", "the keys ['Pendulm-v1'] look like env ids"),
         ("Pendulum-v1:\n  n_timesteps: 1000\n  critic_windw: 3\n", "['critic_windw'] is not an argument of NDPG"),
+        (
+            'Pendulum-v1:\n  n_timesteps: 1000\n  policy_kwargs: "dict(net_arch=[64, 64])"\n',
+            "policy_kwargs ['net_arch'] is not an argument of LinearDeterministicPolicy",
+        ),
     ],
-    ids=["keyed-by-a-mistyped-env", "a-mistyped-argument"],
+    ids=["keyed-by-a-mistyped-env", "a-mistyped-argument", "a-network-argument"],
 )
 def test_a_config_file_with_a_mistyped_key_is_a_usage_error(tmp_path, capsys, text, message):
     config = tmp_path / "hyperparams.yml"

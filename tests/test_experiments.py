@@ -84,6 +84,9 @@ def test_run_spec_rejects_bad_input():
     # An argument the algorithm does not take fails here, not in every run; SPG's policy_std is not DPG's.
     with pytest.raises(ValueError, match=r"\['policy_std'\] is not an argument of DPG"):
         tiny_spec(algorithm="DPG", params={"policy_std": 0.3})
+    # So does a policy argument the linear policy does not take.
+    with pytest.raises(ValueError, match=r"The params of DPG: policy_kwargs \['net_arch'\] is not an argument"):
+        tiny_spec(algorithm="DPG", params={"policy_kwargs": {"net_arch": [64]}})
     assert tiny_spec(algorithm="SPG", params={"policy_std": 0.3, "n_eval_episodes": 2}).params["policy_std"] == 0.3
     # The evaluation's settings are accepted there, so a mistyped one is pointed to them too.
     with pytest.raises(ValueError, match=r"did you mean: 'n_eval_episode' -> 'n_eval_episodes'"):

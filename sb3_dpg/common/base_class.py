@@ -14,7 +14,7 @@ import time
 import warnings
 import zipfile
 import zlib
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
 from typing import Any, ClassVar, TypeVar
 
 import numpy as np
@@ -163,35 +163,46 @@ _NETWORK_ARGUMENTS = frozenset(
 )
 
 
-def _check_policy_arguments(
-    policy_class: type[BasePolicy], policy_kwargs: dict[str, Any], set_by_algorithm: Iterable[str]
-) -> None:
+def _unknown_policy_arguments(policy_class: type[BasePolicy], names: Iterable[str]) -> str | None:
     """
-    Fail on ``policy_kwargs`` the policy does not take, before it is built, naming the arguments it takes.
-
-    :param policy_class: the policy the algorithm builds
-    :param policy_kwargs: the user's ``policy_kwargs``
-    :param set_by_algorithm: the policy's arguments that the algorithm passes from its own (not listed as
-        the policy's in the message)
+    :param policy_class: the policy an algorithm builds
+    :param names: the keys of the user's ``policy_kwargs``
+    :return: the message naming those the policy does not take, and the ones it does, or ``None`` if it takes all
     """
     if not (isinstance(policy_class, type) and issubclass(policy_class, LinearPolicy)):
-        return  # a policy of another kind checks its own arguments
+        return None  # a policy of another kind checks its own arguments
     accepted = {parameter.name for parameter in init_parameters(policy_class, top=LinearPolicy)}
     accepted -= {"observation_space", "action_space", "lr_schedule"}
-    unknown = sorted(str(name) for name in policy_kwargs if name not in accepted)
+    unknown = sorted(str(name) for name in names if name not in accepted)
     if not unknown:
-        return
+        return None
     network = (
         " sb3-dpg's policies are linear in a feature map, with no network: choose the map with features=... "
         "(e.g. features='rbf', features_kwargs=dict(n_centres=...)), and the critic's baseline with value_features=..."
         if _NETWORK_ARGUMENTS & set(unknown)
         else ""
     )
-    raise TypeError(
+    return (
         f"policy_kwargs {unknown} {'is not an argument' if len(unknown) == 1 else 'are not arguments'} of "
-        f"{policy_class.__name__}{_close_matches(unknown, accepted)}; it takes {sorted(accepted - set(set_by_algorithm))} "
+        f"{policy_class.__name__}{_close_matches(unknown, accepted)}; it takes {sorted(policy_class.user_arguments)} "
         f"(the algorithm sets the rest from its own arguments).{network}"
     )
+
+
+def check_policy_argument_names(cls: type[LinearPolicyGradient], policy_kwargs: Any, where: str) -> None:
+    """
+    Fail on ``policy_kwargs`` keys that ``cls``'s policy does not take: for configuration files, command lines
+    and run specs, as :func:`check_argument_names` does for the algorithm's own arguments.
+
+    :param cls: the algorithm class
+    :param policy_kwargs: the ``policy_kwargs`` given (anything but a mapping is left to the constructor)
+    :param where: what gave them, for the message
+    :raises ValueError: naming the unknown keys, the closest accepted ones and the arguments the policy takes
+    """
+    if isinstance(policy_kwargs, Mapping):
+        message = _unknown_policy_arguments(cls.policy_aliases.get("LinearPolicy"), policy_kwargs)
+        if message:
+            raise ValueError(f"{where}: {message}")
 
 
 class NonFiniteDataError(RuntimeError):
@@ -626,10 +637,11 @@ class LinearPolicyGradient(BaseAlgorithm):
             self._behaviour_noise = BlockNormalNoise(legacy_generator)
         if self._behaviour_noise is None:  # a loaded model keeps its generators' state
             self.set_random_seed(self.seed)
-        from_algorithm = self._policy_kwargs()
-        _check_policy_arguments(self.policy_class, self.policy_kwargs, from_algorithm)
+        unknown = _unknown_policy_arguments(self.policy_class, self.policy_kwargs)
+        if unknown:
+            raise TypeError(f"{type(self).__name__}(): {unknown}")
         self.policy = self.policy_class(  # type: ignore[assignment]
-            self.observation_space, self.action_space, None, **{**from_algorithm, **self.policy_kwargs}
+            self.observation_space, self.action_space, None, **{**self._policy_kwargs(), **self.policy_kwargs}
         )
         self._trial_buffer = TrialBuffer(self.policy.feature_map)
         self._pending_diagnostics: tuple[StepUpdate, CriticFit, int] | None = None

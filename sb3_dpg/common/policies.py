@@ -7,7 +7,7 @@ import dataclasses
 import math
 from abc import abstractmethod
 from collections.abc import Callable
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 import torch as th
@@ -85,6 +85,15 @@ class LinearPolicy(BasePolicy):
         (:attr:`~sb3_dpg.common.features.FeatureMap.constant_index`) is shrunk whole either way
     :param seed: seed for random centres and the initial θ
     """
+
+    #: The arguments a user sets through ``policy_kwargs``; the algorithm passes the others from its own.
+    user_arguments: ClassVar[tuple[str, ...]] = (
+        "features",
+        "features_kwargs",
+        "value_features",
+        "value_features_kwargs",
+        "init_scale",
+    )
 
     def __init__(
         self,

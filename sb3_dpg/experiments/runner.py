@@ -22,7 +22,7 @@ from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.vec_env import DummyVecEnv
 
 from sb3_dpg import ALGORITHMS, __version__
-from sb3_dpg.common.base_class import LinearPolicyGradient, check_argument_names
+from sb3_dpg.common.base_class import LinearPolicyGradient, check_argument_names, check_policy_argument_names
 from sb3_dpg.common.callbacks import GreedyEvalCallback
 from sb3_dpg.common.planning import PROTOCOLS
 from sb3_dpg.common.step_rules import make_step_rule
@@ -132,6 +132,7 @@ class RunSpec:
             raise ValueError(f"params may not set {reserved}: a RunSpec sets the env and the seed itself")
         cls = ALGORITHMS[algorithm]
         check_argument_names(cls, self.params, f"The params of {self.algorithm}", also=EVAL_PARAMS)
+        check_policy_argument_names(cls, self.params.get("policy_kwargs"), f"The params of {self.algorithm}")
         settings = merge_params(resolved, self.params)
         if settings.get("step_rule_kwargs"):
             # The rule is built here once, so that a keyword it does not take fails now, not in every run.

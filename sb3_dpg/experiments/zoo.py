@@ -38,7 +38,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.env_util import make_vec_env
 
 from sb3_dpg import ALGORITHMS
-from sb3_dpg.common.base_class import LinearPolicyGradient, check_argument_names
+from sb3_dpg.common.base_class import LinearPolicyGradient, check_argument_names, check_policy_argument_names
 
 if TYPE_CHECKING:
     from importlib.resources.abc import Traversable
@@ -284,6 +284,9 @@ def hyperparams_to_config(algorithm: str, env_id: str, hyperparams: dict[str, An
     check_argument_names(algorithm_class(algorithm), hyperparams, f"The hyperparameters for {env_id}")
     if "policy_kwargs" in hyperparams:
         hyperparams["policy_kwargs"] = parse_policy_kwargs(hyperparams["policy_kwargs"])
+        check_policy_argument_names(
+            algorithm_class(algorithm), hyperparams["policy_kwargs"], f"The hyperparameters for {env_id}"
+        )
     budget = None if n_timesteps is None else int(float(n_timesteps))
     return ZooConfig(zoo_name(algorithm), env_id, budget, n_envs, env_kwargs, hyperparams, callbacks)
 
