@@ -443,24 +443,25 @@ def print_critic_error(pool: concurrent.futures.Executor) -> None:
         print(f"{label:<28} {100 * errors.mean():5.2f}%  ({listed})  max |t| {' '.join(f'{t:.1f}' for t in t_values)}")
 
 
-#: Part 10's tasks: the LQRs (gain error) and five more of the control benchmark, at its budgets and features.
-SPG_TASKS = (
-    "LQR1D-v0",
-    "LQR2D-v0",
-    "LQR4D-v0",
+def _at_benchmark_budgets(env_ids: tuple[str, ...]) -> tuple[tuple[str, int], ...]:
+    """:return: each env id with the control benchmark's budget for it"""
+    return tuple((env_id, control.TASKS[env_id].budget) for env_id in env_ids)
+
+
+#: The control benchmark's tasks besides the LQRs that the paired parts run, at its budgets and features.
+BENCHMARK_TASKS = (
+    "Pendulum-v1",
     "ToyMDP-v0",
     "GridWorldMDP-v0",
     "CartPoleMDP-v0",
     "MountainCarContinuous-v0",
     "InvertedPendulum-v5",
     "Swimmer-v5",
-    "Pendulum-v1",
 )
-
-
-def _at_benchmark_budgets(env_ids: tuple[str, ...]) -> tuple[tuple[str, int], ...]:
-    """:return: each env id with the control benchmark's budget for it"""
-    return tuple((env_id, control.TASKS[env_id].budget) for env_id in env_ids)
+#: The LQRs at the 15k steps of issue 10's gain target.
+LQRS_AT_THE_TARGET = (("LQR4D-v0", 15_000), ("LQR-v0", 15_000))
+#: Part 10's tasks: the three LQRs of the benchmark (gain error) and the others, at its budgets and features.
+SPG_TASKS = _at_benchmark_budgets(("LQR1D-v0", "LQR2D-v0", "LQR4D-v0", *BENCHMARK_TASKS))
 
 
 def print_spg_sigma(pool: concurrent.futures.Executor, n_seeds: int = 10) -> None:
@@ -470,7 +471,7 @@ def print_spg_sigma(pool: concurrent.futures.Executor, n_seeds: int = 10) -> Non
         "deterministic episodes (mean ± 95 % CI, min / max)"
     )
     variants = (("follows", {}), ("σ_π=0.5", control.SPG_ON_POLICY))
-    print_paired_variants(pool, variants, _at_benchmark_budgets(SPG_TASKS), ("SPG", "NSPG"), n_seeds)
+    print_paired_variants(pool, variants, SPG_TASKS, ("SPG", "NSPG"), n_seeds)
 
 
 def print_spg_weights(pool: concurrent.futures.Executor, n_seeds: int = 10) -> None:
@@ -480,20 +481,11 @@ def print_spg_weights(pool: concurrent.futures.Executor, n_seeds: int = 10) -> N
         "deterministic episodes (mean ± 95 % CI, min / max)"
     )
     variants = (("unweighted", {}), ("weighted", {"importance_weighting": True}))
-    print_paired_variants(pool, variants, _at_benchmark_budgets(SPG_TASKS), ("SPG", "NSPG"), n_seeds)
+    print_paired_variants(pool, variants, SPG_TASKS, ("SPG", "NSPG"), n_seeds)
 
 
-#: Part 12's tasks and budgets: the benchmark's, and the LQRs at the 15k steps of issue 10's gain target.
-AVERAGING_TASKS = (
-    ("LQR4D-v0", 15_000),
-    ("LQR-v0", 15_000),
-    ("Pendulum-v1", control.TASKS["Pendulum-v1"].budget),
-    ("ToyMDP-v0", control.TASKS["ToyMDP-v0"].budget),
-    ("CartPoleMDP-v0", control.TASKS["CartPoleMDP-v0"].budget),
-    ("MountainCarContinuous-v0", control.TASKS["MountainCarContinuous-v0"].budget),
-    ("InvertedPendulum-v5", control.TASKS["InvertedPendulum-v5"].budget),
-    ("Swimmer-v5", control.TASKS["Swimmer-v5"].budget),
-)
+#: Part 12's tasks and budgets: the LQRs at the gain target's budget, and the benchmark's tasks but the Grid World.
+AVERAGING_TASKS = LQRS_AT_THE_TARGET + _at_benchmark_budgets(tuple(t for t in BENCHMARK_TASKS if t != "GridWorldMDP-v0"))
 
 
 def print_iterate_averaging(pool: concurrent.futures.Executor, n_seeds: int = 10) -> None:
@@ -513,22 +505,10 @@ def print_iterate_averaging(pool: concurrent.futures.Executor, n_seeds: int = 10
             print(f"{env_id:<25} {budget:>6} {algorithm:<5} " + "   ".join(cells) + f"   mean - last {difference}")
 
 
-#: Part 13's tasks and budgets: the LQRs at 15k steps, and seven more of the control benchmark at its budgets.
-INTERCEPT_TASKS = (
-    ("LQR4D-v0", 15_000),
-    ("LQR-v0", 15_000),
-    *_at_benchmark_budgets(
-        (
-            "Pendulum-v1",
-            "ToyMDP-v0",
-            "GridWorldMDP-v0",
-            "CartPoleMDP-v0",
-            "MountainCarContinuous-v0",
-            "InvertedPendulum-v5",
-            "Swimmer-v5",
-        )
-    ),
-)
+#: Part 13's tasks and budgets: the LQRs at the gain target's budget, and the benchmark's tasks at theirs.
+INTERCEPT_TASKS = LQRS_AT_THE_TARGET + _at_benchmark_budgets(BENCHMARK_TASKS)
+#: Parts 14's and 15's: part 13's but Swimmer-v5, the longest runs.
+WIDTH_TASKS = tuple(task for task in INTERCEPT_TASKS if task[0] != "Swimmer-v5")
 
 
 def print_paired_variants(
@@ -577,7 +557,7 @@ def print_final_width(pool: concurrent.futures.Executor, n_seeds: int = 10) -> N
         "(mean ± 95 % CI, min / max)"
     )
     variants = (("0.1", {}), ("0.3", {"behaviour_std_kwargs": {"final": 0.3}}))
-    print_paired_variants(pool, variants, INTERCEPT_TASKS[:-1], ("NDPG",), n_seeds)
+    print_paired_variants(pool, variants, WIDTH_TASKS, ("NDPG",), n_seeds)
 
 
 def print_anneal_length(pool: concurrent.futures.Executor, n_seeds: int = 10) -> None:
@@ -588,7 +568,7 @@ def print_anneal_length(pool: concurrent.futures.Executor, n_seeds: int = 10) ->
         "(mean ± 95 % CI, min / max)"
     )
     earlier = {"behaviour_std_kwargs": {"fraction": 0.3}, "step_rule_kwargs": {"averaging_start": 0.3}}
-    print_paired_variants(pool, (("0.5", {}), ("0.3", earlier)), INTERCEPT_TASKS[:-1], ("NDPG",), n_seeds)
+    print_paired_variants(pool, (("0.5", {}), ("0.3", earlier)), WIDTH_TASKS, ("NDPG",), n_seeds)
 
 
 def print_paired(

@@ -269,9 +269,11 @@ def _check_saved_policy(cls: type[LinearPolicyGradient], saved: Any, where: Any)
     :param where: the file, for the message
     """
     expected = cls.policy_aliases.get("LinearPolicy")
-    if not isinstance(saved, type) or expected is None or _policy_family(saved) is _policy_family(expected):
+    if not isinstance(saved, type) or expected is None:
         return  # a class that did not unpickle is SB3's to report
     family = _policy_family(saved)
+    if family is _policy_family(expected):
+        return
     if family is None:
         hint = "it was saved by another algorithm: load it with that algorithm's class (e.g. stable_baselines3.TD3.load)"
     else:

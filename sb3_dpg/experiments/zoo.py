@@ -281,12 +281,11 @@ def hyperparams_to_config(algorithm: str, env_id: str, hyperparams: dict[str, An
     n_envs = int(hyperparams.pop("n_envs", 1))
     env_kwargs = hyperparams.pop("env_kwargs", None) or {}
     callbacks = parse_callbacks(hyperparams.pop("callback", None))
-    check_argument_names(algorithm_class(algorithm), hyperparams, f"The hyperparameters for {env_id}")
+    cls, where = algorithm_class(algorithm), f"The hyperparameters for {env_id}"
+    check_argument_names(cls, hyperparams, where)
     if "policy_kwargs" in hyperparams:
         hyperparams["policy_kwargs"] = parse_policy_kwargs(hyperparams["policy_kwargs"])
-        check_policy_argument_names(
-            algorithm_class(algorithm), hyperparams["policy_kwargs"], f"The hyperparameters for {env_id}"
-        )
+        check_policy_argument_names(cls, hyperparams["policy_kwargs"], where)
     budget = None if n_timesteps is None else int(float(n_timesteps))
     return ZooConfig(zoo_name(algorithm), env_id, budget, n_envs, env_kwargs, hyperparams, callbacks)
 
