@@ -20,7 +20,7 @@ The evidence behind the pieces of the shared learning rule, printed as tables.
    in the averaging phase (``reversal_decay=None``, the default before it), at a constant trust radius
    (no time decay either), and with the anneal alone (``behaviour_std="anneal"``, the default before
    ``"adaptive"``).
-5. **The adaptive exploration** (``behaviour_std="adaptive"``, the default) against the anneal alone
+5. **The default exploration** (``behaviour_std="model_range"``, on these tasks the adaptive rule's σ) against the anneal alone
    and against a fixed white σ = 0.4: NDPG on Swimmer-v5 (50k steps, 10 seeds; the benchmark's linear features),
    on MountainCarContinuous-v0 (50k steps, 8 seeds; 5 RBF centres per dimension) and on InvertedPendulum-v5
    (20k steps, 20 seeds; linear features), the mean return over 20 deterministic episodes.
@@ -58,7 +58,8 @@ The evidence behind the pieces of the shared learning rule, printed as tables.
 11. **SPG's importance weights** (``importance_weighting``): SPG and NSPG with their defaults, whose samples
    the critic fits unweighted, and with every sample weighted by the clipped ``ρ = π/β`` (Degris et al.
    2012; their default before), 10 seeds paired, on part 10's tasks.
-12. **The mean of the iterates** (the trust region's ``averaging_start``): NDPG and SPG with their defaults,
+12. **The mean of the iterates** (the trust region's ``averaging_start``): NDPG and SPG with their defaults
+   (parts 12-15 with the adaptive exploration, :data:`ADAPTIVE`, with which they were documented),
    10 seeds; of each run, the last iterate and the mean of the averaging phase's iterates (what ``learn()``
    returns), paired: the gain error on ``LQR4D-v0`` and ``LQR-v0`` (15k steps), and the mean return over 20
    deterministic episodes on Pendulum-v1, the Toy MDP, the Cart Pole, MountainCarContinuous-v0,
@@ -72,6 +73,12 @@ The evidence behind the pieces of the shared learning rule, printed as tables.
    ending at 0.3, 10 seeds paired, on part 13's tasks but Swimmer-v5 (the longest runs).
 15. **The anneal's length**: NDPG with its defaults (the anneal ends, and the averaging starts, at half the
    planned trials) and with both at 0.3, which leaves the average more trials, 10 seeds paired, on part 14's tasks.
+16. **The model-range exploration** (``behaviour_std="model_range"``, the deterministic classes' default):
+   NDPG and DPG with it, whose σ also widens while a lack-of-fit check finds the critic's quadratic model
+   adequate, and with the adaptive rule alone (the default before), 10 seeds paired: the gain error on the four
+   LQRs (15k steps), and the mean return over 20 deterministic episodes on part 13's other tasks at the control
+   benchmark's budgets; NSPG with both on the LQRs (it keeps the adaptive rule); and NDPG and NSPG with a fixed
+   σ = 0.4 on ``LQR1D-v0`` in its box and in one ten times wider, which shows why.
 
 About 55 minutes on 2 cores in the last full run (part 13 about 9, parts 10 and 11 about 8 each, part 4
 about 6, parts 7 and 12 about 5, part 5 about 4, the others 3 or less); needs the ``bench`` extra, as
@@ -102,8 +109,11 @@ PREVIOUS = {"behaviour_std_kwargs": {"fraction": 1.0}, "step_rule_kwargs": {"ave
 NO_KESTEN = {"step_rule_kwargs": {"reversal_decay": None}}
 CONSTANT_RADIUS = {"step_rule_kwargs": {"decay_trials": None, "reversal_decay": None}}
 ANNEAL = {"behaviour_std": "anneal"}
+#: Parts 12-15 were measured, and are documented, with the deterministic classes' exploration of their time,
+#: the adaptive rule (SPG's and NSPG's default still); part 16 measures what the model range changes.
+ADAPTIVE = {"behaviour_std": "adaptive"}
 EXPLORATION_VARIANTS = (
-    ({}, "defaults (adaptive)"),
+    ({}, "defaults (model_range)"),
     (ANNEAL, "anneal"),
     ({"behaviour_std": 0.4}, "fixed σ = 0.4, white"),
 )
@@ -217,7 +227,8 @@ def final_returns(
 
 def last_iterate_and_mean(env_id: str, budget: int, seed: int, algorithm: str) -> tuple[float, float]:
     """
-    :return: of one run of ``algorithm`` with its defaults, the gain error % (an LQR) or the mean return over 20
+    :return: of one run of ``algorithm`` with its defaults but the adaptive exploration (:data:`ADAPTIVE`), the gain
+        error % (an LQR) or the mean return over 20
         deterministic episodes (the benchmark's features) of the last iterate and of the mean of the averaging
         phase's iterates, which ``learn()`` leaves in the policy; both on the same episodes
     """
@@ -225,7 +236,7 @@ def last_iterate_and_mean(env_id: str, budget: int, seed: int, algorithm: str) -
 
     lqr = env_id.startswith("LQR")
     policy_kwargs = LQR_POLICY if lqr else control.TASKS[env_id].policy_kwargs
-    model = sb3_dpg.ALGORITHMS[algorithm](env_id, seed=seed, policy_kwargs=policy_kwargs)
+    model = sb3_dpg.ALGORITHMS[algorithm](env_id, seed=seed, policy_kwargs=policy_kwargs, **ADAPTIVE)
     train, iterate = model.train, []
 
     def train_and_keep_the_iterate() -> None:
@@ -491,8 +502,8 @@ AVERAGING_TASKS = LQRS_AT_THE_TARGET + _at_benchmark_budgets(tuple(t for t in BE
 def print_iterate_averaging(pool: concurrent.futures.Executor, n_seeds: int = 10) -> None:
     print(
         f"12. The last iterate and the mean of the averaging phase's iterates (what learn() returns), of the same "
-        f"runs; {n_seeds} seeds: gain error % on the LQRs, else the mean return of 20 deterministic episodes "
-        "(mean ± 95 % CI, min / max)"
+        f"runs, with the adaptive exploration; {n_seeds} seeds: gain error % on the LQRs, else the mean return of 20 "
+        "deterministic episodes (mean ± 95 % CI, min / max)"
     )
     n = n_seeds
     for env_id, budget in AVERAGING_TASKS:
@@ -543,32 +554,100 @@ def print_paired_variants(
 def print_constant_in_the_ridge(pool: concurrent.futures.Executor, n_seeds: int = 10) -> None:
     print(
         f"13. The baseline's constant left out of the ridge (the default) or shrunk with the rest "
-        f"(critic_ridge_intercept=True); {n_seeds} seeds paired: gain error % on the LQRs, else the mean return "
-        "of 20 deterministic episodes (mean ± 95 % CI, min / max)"
+        f"(critic_ridge_intercept=True), with the adaptive exploration; {n_seeds} seeds paired: gain error % on the "
+        "LQRs, else the mean return of 20 deterministic episodes (mean ± 95 % CI, min / max)"
     )
-    variants = (("free", {}), ("shrunk", {"critic_ridge_intercept": True}))
+    variants = (("free", ADAPTIVE), ("shrunk", {**ADAPTIVE, "critic_ridge_intercept": True}))
     print_paired_variants(pool, variants, INTERCEPT_TASKS, ("NDPG", "NSPG"), n_seeds)
 
 
 def print_final_width(pool: concurrent.futures.Executor, n_seeds: int = 10) -> None:
     print(
-        f"14. The exploration's final σ: the default 0.1 against 0.3 (behaviour_std_kwargs=dict(final=0.3)), NDPG, "
+        f"14. The exploration's final σ: the default 0.1 against 0.3 (behaviour_std_kwargs=dict(final=0.3)), NDPG "
+        "with the adaptive exploration, "
         f"{n_seeds} seeds paired: gain error % on the LQRs, else the mean return of 20 deterministic episodes "
         "(mean ± 95 % CI, min / max)"
     )
-    variants = (("0.1", {}), ("0.3", {"behaviour_std_kwargs": {"final": 0.3}}))
+    variants = (("0.1", ADAPTIVE), ("0.3", {**ADAPTIVE, "behaviour_std_kwargs": {"final": 0.3}}))
     print_paired_variants(pool, variants, WIDTH_TASKS, ("NDPG",), n_seeds)
 
 
 def print_anneal_length(pool: concurrent.futures.Executor, n_seeds: int = 10) -> None:
     print(
         f"15. The anneal's length and the averaging's start: both at the default 0.5 of the planned trials against "
-        f"both at 0.3 (behaviour_std_kwargs=dict(fraction=0.3), step_rule_kwargs=dict(averaging_start=0.3)), NDPG, "
+        f"both at 0.3 (behaviour_std_kwargs=dict(fraction=0.3), step_rule_kwargs=dict(averaging_start=0.3)), NDPG "
+        "with the adaptive exploration, "
         f"{n_seeds} seeds paired: gain error % on the LQRs, else the mean return of 20 deterministic episodes "
         "(mean ± 95 % CI, min / max)"
     )
-    earlier = {"behaviour_std_kwargs": {"fraction": 0.3}, "step_rule_kwargs": {"averaging_start": 0.3}}
-    print_paired_variants(pool, (("0.5", {}), ("0.3", earlier)), WIDTH_TASKS, ("NDPG",), n_seeds)
+    earlier = {**ADAPTIVE, "behaviour_std_kwargs": {"fraction": 0.3}, "step_rule_kwargs": {"averaging_start": 0.3}}
+    print_paired_variants(pool, (("0.5", ADAPTIVE), ("0.3", earlier)), WIDTH_TASKS, ("NDPG",), n_seeds)
+
+
+#: Part 16's: every LQR at the gain target's budget, and the benchmark's tasks at theirs.
+MODEL_RANGE_TASKS = tuple(
+    (env_id, 15_000) for env_id in ("LQR1D-v0", "LQR2D-v0", "LQR4D-v0", "LQR-v0")
+) + _at_benchmark_budgets(BENCHMARK_TASKS)
+
+
+def clipped_lqr_gain_error(action_bound: float, behaviour_std: float, seed: int, algorithm: str) -> float:
+    """:return: the gain error % on ``LQR1D-v0`` with the action box ``[-action_bound, action_bound]``, 15k steps"""
+    import gymnasium as gym
+
+    import sb3_dpg
+    from sb3_dpg_envs.lqr import gain_of, optimal_gain, relative_gain_error
+
+    env = gym.make("LQR1D-v0", action_bound=action_bound)
+    model = sb3_dpg.ALGORITHMS[algorithm](env, seed=seed, policy_kwargs=LQR_POLICY, behaviour_std=behaviour_std)
+    model.learn(15_000)
+    return 100 * relative_gain_error(gain_of(model), optimal_gain(env.unwrapped, control.LQR_GAMMA).gain)
+
+
+def model_range_state(env_id: str, budget: int, seed: int) -> tuple[float, float, float]:
+    """:return: NDPG's model-range width σ_w and misfit at the end of a run with its defaults, and its largest σ_w"""
+    import sb3_dpg
+
+    policy_kwargs = LQR_POLICY if env_id.startswith("LQR") else control.TASKS[env_id].policy_kwargs
+    model = sb3_dpg.NDPG(env_id, seed=seed, policy_kwargs=policy_kwargs)
+    exploration, widest = model.exploration, []
+    observe = exploration.observe_model_check
+
+    def observe_and_record(check: Any) -> None:
+        observe(check)
+        widest.append(exploration.width)
+
+    exploration.observe_model_check = observe_and_record  # type: ignore[method-assign]
+    model.learn(budget)
+    return exploration.width, exploration.misfit, max(widest, default=exploration.width)
+
+
+def print_model_range(pool: concurrent.futures.Executor, n_seeds: int = 10) -> None:
+    print(
+        f"16. The exploration widened while the critic's quadratic model holds (behaviour_std='model_range', the "
+        f"deterministic classes' default) against the adaptive rule alone (behaviour_std='adaptive', the default "
+        f"before, and SPG's and NSPG's), {n_seeds} seeds paired: gain error % on the LQRs, else the mean return of "
+        "20 deterministic episodes (mean ± 95 % CI, min / max)"
+    )
+    print("NDPG's σ_w and misfit at the end of the run, and its largest σ_w, seed 0")
+    for (env_id, budget), (width, misfit, widest) in zip(
+        MODEL_RANGE_TASKS,
+        pool.map(model_range_state, *zip(*MODEL_RANGE_TASKS, strict=True), [0] * len(MODEL_RANGE_TASKS)),
+        strict=True,
+    ):
+        print(f"{env_id:<25} {budget:>6} σ_w {width:.3f}  misfit {misfit:.3g}  largest σ_w {widest:.3f}")
+    variants = (("model_range", {"behaviour_std": "model_range"}), ("adaptive", {"behaviour_std": "adaptive"}))
+    print_paired_variants(pool, variants, MODEL_RANGE_TASKS, ("NDPG", "DPG"), n_seeds)
+    print_paired_variants(pool, variants, MODEL_RANGE_TASKS[:4], ("NSPG",), n_seeds)
+    print(
+        "A wide σ in a clipped box, LQR1D-v0, 15k steps, seeds 0-2: gain error % with a fixed white σ = 0.4 in the "
+        "default box [-5, 5], and with the same noise in the env's units (σ = 0.04) in a box ten times wider"
+    )
+    for algorithm in ("NDPG", "NSPG"):
+        cells = []
+        for bound, std in ((5.0, 0.4), (50.0, 0.04)):
+            errors = list(pool.map(clipped_lqr_gain_error, [bound] * 3, [std] * 3, range(3), [algorithm] * 3))
+            cells.append(f"box ±{bound:g}, σ = {std:g}: " + ", ".join(f"{error:.2f}" for error in errors))
+        print(f"{algorithm:<5} " + "   ".join(cells))
 
 
 def print_paired(
@@ -601,7 +680,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--seeds", type=int, default=6, help="seeds of parts 3 and 4 (part 1 runs 12, part 2 25)")
     parser.add_argument("--workers", type=int, default=2)
-    parser.add_argument("--parts", default="1,2,3,4,5,6,7,8,9,10,11,12,13,14,15", help="which tables to print, e.g. 1,3")
+    parser.add_argument("--parts", default="1,2,3,4,5,6,7,8,9,10,11,12,13,14,15,16", help="which tables to print, e.g. 1,3")
     args = parser.parse_args()
     parts = {int(part) for part in args.parts.split(",")}
     seeds = range(args.seeds)
@@ -622,6 +701,7 @@ def main() -> None:
             (13, lambda: print_constant_in_the_ridge(pool)),
             (14, lambda: print_final_width(pool)),
             (15, lambda: print_anneal_length(pool)),
+            (16, lambda: print_model_range(pool)),
         ):
             if part in parts:
                 table()

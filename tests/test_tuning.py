@@ -72,7 +72,8 @@ def test_sampled_ranges_follow_the_thesis_grids() -> None:
         rule = params["exploration"]
         assert rule in EXPLORATION_RULES
         time_scale = {f"{rule}.correlation", f"{rule}.correlation_time"}
-        not_stds = time_scale | {f"{rule}.scale", f"{rule}.memory"}  # the adaptive rule's distance gain and memory
+        # The adaptive rule's distance gain and memory, the model-range rule's misfit tolerance: not standard deviations.
+        not_stds = time_scale | {f"{rule}.scale", f"{rule}.memory", f"{rule}.tolerance"}
         stds = [value for key, value in params.items() if key.startswith(f"{rule}.") and key not in not_stds]
         assert stds and all(0.0 < value <= 1.0 for value in stds)
         assert 0.0 <= params.get(f"{rule}.correlation", 0.0) < 1.0 and params.get(f"{rule}.correlation_time", 1.0) > 0

@@ -5,7 +5,8 @@
 # over the first 30 % of the run and which fits Q at the executed actions (critic_actions: executed),
 # exploration annealed
 # from σ = 0.4 to 0.1 over the first half but kept as wide as half the distance the critic sees to its
-# maximum (behaviour_std: adaptive); only the features and the budgets differ.
+# maximum, and wider while the critic's quadratic model holds over the noise (behaviour_std: model_range);
+# only the features and the budgets differ.
 # The learning curve (the greedy discounted return) is the callback entry, as rl-zoo attaches callbacks.
 # Train with:  sb3-dpg zoo train --algo dpg --env <env id> -f logs
 
@@ -19,7 +20,7 @@ ToyMDP-v0:
   n_episodes: 1
   n_steps: null
   gamma: 0.99
-  behaviour_std: adaptive
+  behaviour_std: model_range
   critic_ridge: 0.03
   critic_forgetting: 0.0
   critic_recursive: false
@@ -50,7 +51,7 @@ ToyMDPNoBlobs-v0:
   n_episodes: 1
   n_steps: null
   gamma: 0.99
-  behaviour_std: adaptive
+  behaviour_std: model_range
   critic_ridge: 0.03
   critic_forgetting: 0.0
   critic_recursive: false
@@ -81,7 +82,7 @@ GridWorldMDP-v0:
   n_episodes: 1
   n_steps: null
   gamma: 0.99
-  behaviour_std: adaptive
+  behaviour_std: model_range
   critic_ridge: 0.03
   critic_forgetting: 0.0
   critic_recursive: false
@@ -112,7 +113,7 @@ CartPoleMDP-v0:
   n_episodes: 1
   n_steps: null
   gamma: 0.99
-  behaviour_std: adaptive
+  behaviour_std: model_range
   critic_ridge: 0.03
   critic_forgetting: 0.0
   critic_recursive: false
@@ -145,7 +146,7 @@ Pendulum-v1:
   n_episodes: 1
   n_steps: null
   gamma: 0.99
-  behaviour_std: adaptive
+  behaviour_std: model_range
   critic_ridge: 0.03
   critic_forgetting: 0.0
   critic_recursive: false
@@ -177,7 +178,7 @@ MountainCarContinuous-v0:
   n_episodes: 1
   n_steps: null
   gamma: 0.99
-  behaviour_std: adaptive
+  behaviour_std: model_range
   critic_ridge: 0.03
   critic_forgetting: 0.0
   critic_recursive: false

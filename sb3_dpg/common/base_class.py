@@ -52,15 +52,17 @@ CRITIC_INSTRUMENTS = ("features", "noise")
 
 #: The learning-rule defaults of DPG, NDPG (and, for the step and the critic, SPG, NSPG), the same for
 #: every task: a step measured in action space, exploration annealed over the run but kept as wide as
-#: the distance the critic sees to its maximum (:class:`~sb3_dpg.common.exploration.AdaptiveExploration`),
-#: and a critic refitted for the current θ on the last 10 trials with centred rewards and its constant
+#: the distance the critic sees to its maximum, and wider while the critic's quadratic model of ``Q``
+#: holds over the noise (:class:`~sb3_dpg.common.exploration.ModelRangeExploration`; SPG and NSPG keep
+#: the adaptive rule without the widening, ``sb3_dpg.spg.spg.DEFAULT_EXPLORATION``), and a critic
+#: refitted for the current θ on the last 10 trials with centred rewards and its constant
 #: left out of the ridge, whose horizon grows from 20 steps (γ = 0.95) to the task's over the first 30 %
 #: of the run. The run has two phases: over its first half
 #: σ anneals, and over its second the trust region averages its Newton steps (:class:`TrustRegionStep`).
 #: Only the feature maps differ per task.
 SHARED_DEFAULTS: dict[str, Any] = {
     "step_rule": "trust_region",
-    "behaviour_std": "adaptive",
+    "behaviour_std": "model_range",
     "critic_window": 10,
     "critic_forgetting": 0.0,
     "critic_reward_centering": True,
@@ -344,8 +346,9 @@ class LinearPolicyGradient(BaseAlgorithm):
     :param gamma: discount factor
     :param behaviour_std: the behaviour noise (:mod:`~sb3_dpg.common.exploration`): a float ``σ_β``,
         the standard deviation of white Gaussian noise, or the name of an exploration rule
-        (``"constant"``, ``"anneal"``, ``"adaptive"``, ...) or an :class:`~sb3_dpg.common.exploration.Exploration`; in the
-        policy's normalised action units (half-widths of the action box)
+        (``"constant"``, ``"anneal"``, ``"adaptive"``, ``"model_range"``, ...) or an
+        :class:`~sb3_dpg.common.exploration.Exploration`; in the policy's normalised action units (half-widths
+        of the action box)
     :param behaviour_std_kwargs: keyword arguments of the exploration rule named by ``behaviour_std``
         (``initial``, ``final``, ``fraction``, ...; not with a float or an instance)
     :param critic_ridge: ridge term ``λ`` of LSTD-Q
@@ -932,11 +935,28 @@ class LinearPolicyGradient(BaseAlgorithm):
             return DirectionEstimate(vanilla, vanilla, geometry, newton_step)
 
         theta = policy.theta  # updated in place: the policy's parameter array
-        update = self.step_rule.step(theta.copy(), estimate_at)
+        acting_theta = theta.copy()
+        update = self.step_rule.step(acting_theta, estimate_at)
         theta += update.delta
         self.step_rule.observe_iterate(theta)
         if self.exploration is not None:
             self.exploration.observe(update.estimate)
+            if self.exploration.uses_model_check and (self.n_trials + 1) % self.critic_window == 0:
+                # Once per critic window, so that each check has data of its own.
+                self.exploration.observe_model_check(
+                    policy.check_quadratic_model(
+                        batch.phi,
+                        batch.psi,
+                        batch.next_psi,
+                        batch.rewards,
+                        batch.actions,
+                        batch.behaviour_mean,
+                        behaviour_std,
+                        theta=acting_theta,
+                        instrument_mean=instrument_mean,
+                        terminal=batch.terminal,
+                    )
+                )
             self.exploration.end_trial()
         if self.critic_gamma_start is not None and self.critic_gamma_start < self.gamma < 1.0:
             self._guard_critic_horizon()

@@ -35,6 +35,7 @@ Rules are registered by name in :data:`EXPLORATION_RULES` (``behaviour_std="anne
 
 from __future__ import annotations
 
+import collections
 import copy
 import math
 from abc import ABC, abstractmethod
@@ -43,6 +44,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from sb3_dpg.common.model_check import QuadraticModelCheck, quadratic_misfit
 from sb3_dpg.common.noise import BlockNormalNoise
 from sb3_dpg.common.step_rules import DirectionEstimate, _check_positive
 
@@ -80,6 +82,9 @@ class Exploration(ABC):
     name: ClassVar[str] = ""
     #: Whether the rule reads the critic's curvature estimate in :meth:`observe` (the policy's critic then has the feature).
     uses_curvature: ClassVar[bool] = False
+    #: Whether the rule reads checks of the critic's quadratic model (:meth:`observe_model_check`), one
+    #: every ``critic_window`` trials, on data no earlier check saw.
+    uses_model_check: ClassVar[bool] = False
     #: Optuna search space of the rule's keyword arguments: name -> (low, high, log scale).
     search_space: ClassVar[dict[str, tuple[float, float, bool]]] = {"correlation": (0.0, 0.99, False)}
 
@@ -130,6 +135,13 @@ class Exploration(ABC):
         rules on a schedule ignore it.
 
         :param estimate: the critic's estimate the step rule stepped from
+        """
+
+    def observe_model_check(self, check: QuadraticModelCheck | None) -> None:
+        """
+        Read a lack-of-fit check of the critic's quadratic model (for rules with ``uses_model_check``).
+
+        :param check: the check, or ``None`` where its fit was singular
         """
 
     def end_trial(self) -> None:
@@ -395,6 +407,102 @@ class AdaptiveExploration(AnnealedExploration):
 
     def diagnostics(self) -> dict[str, float]:
         return {**super().diagnostics(), "exploration_distance": self.distance}
+
+
+@register_exploration("model_range")
+class ModelRangeExploration(AdaptiveExploration):
+    """
+    The adaptive rule's ``σ_t`` (:class:`AdaptiveExploration`), widened while the critic's quadratic model of
+    ``Q`` along the actions holds over the noise.
+
+    A wider noise gives the critic larger samples of the actions' effect, and so a gradient estimate of
+    less variance (the error of the critic's maximiser falls about as ``1/σ`` on an LQR); its cost is the
+    bias of fitting a quadratic model to a ``Q`` that is not quadratic over the noise's width (the Toy MDP's
+    narrow reward peaks) or has no maximum there (the Grid World's steps, an action at its bound). So every
+    ``critic_window`` trials, on the critic's data (which no earlier check saw), the policy fits the model
+    once more with higher terms added (:meth:`~sb3_dpg.common.policies.LinearPolicy.check_quadratic_model`,
+    a RESET-style lack-of-fit check: see :mod:`sb3_dpg.common.model_check`). Over the last ``checks`` of
+    them (from half as many on), :func:`~sb3_dpg.common.model_check.quadratic_misfit` bounds the higher
+    terms' spread from above and the quadratic term's from below. Where their ratio is below
+    ``tolerance`` -- evidence that the model holds, not a lack of evidence that it fails -- a width
+    ``σ_w`` grows by ``widen``, else it shrinks by ``narrow``, within ``[final, initial]``, and
+
+        ``σ_t = max(σ_adaptive(t), σ_w)``.
+
+    The idea is a trust region's: its radius grows while the model predicts well and shrinks when it does
+    not (Nocedal & Wright 2006, ch. 4), here for the region the noise samples. The check runs from the
+    start, so a width earned during the anneal carries on after it. On the LQRs it passes and σ stays at
+    ``initial``; on the control benchmark's other tasks (the thesis's MDPs, MountainCar, Pendulum,
+    InvertedPendulum, Swimmer) it hardly ever does, and NDPG's returns are the adaptive rule's to within
+    0.002 (``scripts/check_learning_rule.py --parts 16``; the exploration page of the docs).
+
+    :param initial: ``σ_1``, and the widest ``σ``
+    :param final: the anneal's ``σ`` at the end of its schedule, the narrowest, and the first ``σ_w``
+    :param fraction: see :class:`AnnealedExploration`
+    :param scale: see :class:`AdaptiveExploration`
+    :param memory: see :class:`AdaptiveExploration`
+    :param tolerance: the largest ratio of the higher terms' spread to the quadratic term's at which ``σ_w`` grows
+    :param checks: the number of recent checks the test pools (it decides from half as many on)
+    :param widen: ``σ_w``'s factor after a check that passes
+    :param narrow: ``σ_w``'s divisor after a check that fails
+    :param correlation: ``ρ`` (if given, instead of ``correlation_time``)
+    :param correlation_time: see :class:`AdaptiveExploration`
+    :param anneal_correlation: see :class:`AnnealedExploration`
+    """
+
+    uses_model_check: ClassVar[bool] = True
+    search_space: ClassVar[dict[str, tuple[float, float, bool]]] = {
+        **AdaptiveExploration.search_space,
+        "tolerance": (0.02, 2.0, True),
+    }
+
+    def __init__(
+        self,
+        initial: float = 0.4,
+        final: float = 0.1,
+        fraction: float = 0.5,
+        scale: float = 0.5,
+        memory: float = 5.0,
+        tolerance: float = 0.2,
+        checks: int = 10,
+        widen: float = 1.5,
+        narrow: float = 2.0,
+        correlation: float | None = None,
+        correlation_time: float | None = 0.05,
+        anneal_correlation: bool = True,
+    ) -> None:
+        super().__init__(initial, final, fraction, scale, memory, correlation, correlation_time, anneal_correlation)
+        _check_positive("tolerance", tolerance)
+        if not (isinstance(checks, (int, np.integer)) and not isinstance(checks, bool) and checks >= 2):
+            raise ValueError(f"checks must be an integer >= 2 (the test needs the spread of its checks), got {checks!r}")
+        for name, factor in (("widen", widen), ("narrow", narrow)):
+            if not (isinstance(factor, (int, float, np.floating, np.integer)) and 1.0 <= factor < math.inf):
+                raise ValueError(f"{name} must be a finite factor >= 1, got {factor!r}")
+        self.tolerance = float(tolerance)
+        self.checks = int(checks)
+        self.widen = float(widen)
+        self.narrow = float(narrow)
+        self.width = self.final
+        self.misfit = math.inf
+        self.recent_checks: collections.deque[QuadraticModelCheck] = collections.deque(maxlen=self.checks)
+
+    @property
+    def std(self) -> float:
+        return max(super().std, self.width)
+
+    def observe_model_check(self, check: QuadraticModelCheck | None) -> None:
+        if check is not None:
+            self.recent_checks.append(check)
+        if len(self.recent_checks) < max(2, math.ceil(self.checks / 2)):
+            return
+        self.misfit = quadratic_misfit(self.recent_checks) if check is not None else math.inf
+        if self.misfit < self.tolerance:
+            self.width = min(self.width * self.widen, self.initial)
+        else:
+            self.width = max(self.width / self.narrow, self.final)
+
+    def diagnostics(self) -> dict[str, float]:
+        return {**super().diagnostics(), "exploration_model_width": self.width, "exploration_model_misfit": self.misfit}
 
 
 def _check_std(name: str, value: float) -> None:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import copy
 import dataclasses
 import math
+import warnings
 from abc import abstractmethod
 from collections.abc import Callable
 from typing import Any, ClassVar
@@ -18,6 +19,13 @@ from stable_baselines3.common.utils import is_vectorized_observation
 
 from sb3_dpg.common.features import FeatureMap, WithBias, check_observation_space, make_feature_map
 from sb3_dpg.common.lstd import CriticFit, LSTDQCritic
+from sb3_dpg.common.model_check import QuadraticModelCheck, check_from_weights, hermite_features
+
+
+def _rms(offsets: np.ndarray) -> float:
+    """:return: the RMS of the offsets from the mean action (1 where all are zero), the unit of the critic's action features"""
+    return math.sqrt(float(np.mean(offsets * offsets))) or 1.0
+
 
 #: ``value_features`` that names the policy's own features, plus a constant, as the baseline.
 POLICY_BASELINE = "policy"
@@ -144,6 +152,7 @@ class LinearPolicy(BasePolicy):
         self.critic_curvature: bool | str = critic_curvature if critic_curvature == "isotropic" else bool(critic_curvature)
         self.critic_ridge_intercept = bool(critic_ridge_intercept)
         self.critic = self._make_critic(gamma, critic_ridge, critic_forgetting, critic_recursive, critic_reward_centering)
+        self._check_critic: LSTDQCritic | None = None  # made when first needed (check_quadratic_model)
         self._constructor_kwargs = dict(
             features=features,
             features_kwargs=features_kwargs,
@@ -187,10 +196,20 @@ class LinearPolicy(BasePolicy):
         return make_feature_map(value_features, observation_space, rng, **(value_features_kwargs or {}))
 
     def _make_critic(
-        self, gamma: float, ridge: float, forgetting: float, recursive: bool, reward_centering: bool
+        self,
+        gamma: float,
+        ridge: float,
+        forgetting: float,
+        recursive: bool,
+        reward_centering: bool,
+        extra_action_features: int = 0,
     ) -> LSTDQCritic:
-        """:return: a new LSTD-Q critic on the compatible and curvature features and the baseline features"""
-        n_action_features = self.n_params + self.n_curvature_features
+        """
+        :param extra_action_features: action features beyond the compatible and curvature ones (the
+            model check's Hermite terms), which join their block
+        :return: a new LSTD-Q critic on the compatible and curvature features and the baseline features
+        """
+        n_action_features = self.n_params + self.n_curvature_features + extra_action_features
         constant = None if self.critic_ridge_intercept else self.value_map.constant_index
         return LSTDQCritic(
             n_action_features,
@@ -529,7 +548,7 @@ class LinearPolicy(BasePolicy):
         # trial hardly excites (Cart Pole, σ_π = 0.1: θ's norm grew six-fold and the policy broke on a
         # quarter of the seeds). The critic's own weights (and the saved critic_weights) stay in these
         # units; the fit returned has w and H in the policy's.
-        unit = math.sqrt(float(np.mean(offset * offset))) or 1.0
+        unit = _rms(offset)
         compatible_unit = unit * self.compatible_scale
         if instruments is not None:
             instrument_curvature = self.curvature_features(actions - instrument_mean)
@@ -549,3 +568,69 @@ class LinearPolicy(BasePolicy):
             curvature=self.curvature_matrix(joint.compatible_weights[self.n_params :] / unit**2),
         )
         return fit, lambda: self.gradient(phi, compatible, fit.compatible_weights, rho)
+
+    def check_quadratic_model(
+        self,
+        phi: np.ndarray,
+        psi: np.ndarray,
+        next_psi: np.ndarray,
+        rewards: np.ndarray,
+        actions: np.ndarray,
+        behaviour_mean: np.ndarray,
+        behaviour_std: float | np.ndarray,
+        theta: np.ndarray | None = None,
+        instrument_mean: np.ndarray | None = None,
+        terminal: np.ndarray | None = None,
+    ) -> QuadraticModelCheck | None:
+        """
+        Fit the critic's model once more on a batch, with the Hermite terms of the offsets from the mean
+        added (:func:`~sb3_dpg.common.model_check.hermite_features`), and summarise what they find: a
+        lack-of-fit check of the quadratic model along the actions (see :mod:`sb3_dpg.common.model_check`).
+        The fit has a critic of its own, with the settings of the policy's but no statistics carried over:
+        the policy's critic and its weights are left as they are.
+
+        :param phi: ``φ(s_t)``, ``(T, n)``
+        :param psi: ``ψ(s_t)``
+        :param next_psi: ``ψ(s_{t+1})``, zero rows at true terminal states
+        :param rewards: ``(T,)``
+        :param actions: the actions the critic fits (see :meth:`fit_critic`)
+        :param behaviour_mean: the behaviour policy's means at collection time
+        :param behaviour_std: the behaviour policy's standard deviation, a float or one per row
+        :param theta: the parameters whose mean the offsets are taken from (default: the current θ)
+        :param instrument_mean: instruments of the action block, as for :meth:`fit_critic_deferred`
+        :param terminal: the rows whose next state is a true terminal state (``None``: none)
+        :return: the check, or ``None`` where its system is singular (too few samples for the added terms)
+        """
+        if not self.critic_curvature:
+            raise ValueError("The quadratic model check needs the critic's curvature features (critic_curvature=True)")
+        mean = self.mean_actions(phi, theta)
+        offset = actions - mean
+        unit = _rms(offset)
+        compatible_unit = unit * self.compatible_scale
+        rho = self.importance_weights(actions, mean, behaviour_mean, behaviour_std)
+
+        def action_features(offsets: np.ndarray, instrument_of: np.ndarray) -> np.ndarray:
+            compatible = self.compatible_features(phi, actions, instrument_of) / compatible_unit
+            curvature = self.curvature_features(offsets) / unit**2
+            return np.concatenate([compatible, curvature, hermite_features(offsets / unit, phi)], axis=1)
+
+        features = action_features(offset, mean)
+        instruments = None
+        if instrument_mean is not None:
+            instruments = action_features(actions - instrument_mean, instrument_mean)
+        n_model = self.n_params + self.n_curvature_features
+        if self._check_critic is None or self._check_critic.n_compatible != features.shape[1]:
+            critic = self.critic
+            self._check_critic = self._make_critic(
+                critic.gamma, critic.ridge, 0.0, False, critic.reward_centering, features.shape[1] - n_model
+            )
+        self._check_critic.gamma = self.critic.gamma
+        with warnings.catch_warnings():
+            # A singular check says nothing about the model; the caller is told by the None.
+            warnings.simplefilter("ignore", RuntimeWarning)
+            fit = self._check_critic.fit(features, psi, next_psi, rewards, rho, instruments=instruments, terminal=terminal)
+        if fit.fallback:
+            return None
+        weights = fit.compatible_weights
+        curvature = self.curvature_matrix(weights[self.n_params : n_model])
+        return check_from_weights(curvature, weights[n_model:], phi, self.action_dim)

@@ -29,8 +29,9 @@ class DPG(LinearPolicyGradient):
     The defaults are the ones shared by every task (:data:`~sb3_dpg.common.base_class.SHARED_DEFAULTS`):
     the trust-region step in action space (warmed up over 10 trials, its radius decaying, its Newton
     steps averaged over the second half of the run), exploration annealed from σ = 0.4 to 0.1 over the
-    first half but kept as wide as half the distance the critic sees to its maximum (``"adaptive"``),
-    and a critic refitted on the last 10 trials with centred rewards, whose discount grows from 0.95
+    first half but kept as wide as half the distance the critic sees to its maximum, and wider while
+    a lack-of-fit check finds the critic's quadratic model of ``Q`` adequate over the noise
+    (``"model_range"``), and a critic refitted on the last 10 trials with centred rewards, whose discount grows from 0.95
     to ``gamma`` over the first 30 %, and which fits ``Q`` at the actions the env executed (clipped to
     the box). ``thesis_settings`` holds the settings of the thesis's reproduction (decay ``a/(t+b)``,
     σ = 0.4, forgetting 0.9, the draws as sampled, LSTD's own instruments), which its figure recipes pin.
@@ -40,7 +41,7 @@ class DPG(LinearPolicyGradient):
     :param step_rule: the step rule (default ``"trust_region"``)
     :param step_rule_kwargs: its keyword arguments
     :param direction: ``"vanilla"`` (``d = g``) or ``"natural"`` (``d = w``)
-    :param behaviour_std: the exploration: a float ``σ_β``, a rule name (default ``"adaptive"``) or an
+    :param behaviour_std: the exploration: a float ``σ_β``, a rule name (default ``"model_range"``) or an
         :class:`~sb3_dpg.common.exploration.Exploration`
     :param behaviour_std_kwargs: the exploration rule's keyword arguments
     :param critic_window: trials of data the critic refits for the current θ

@@ -10,6 +10,14 @@ from stable_baselines3.common.policies import BasePolicy
 from sb3_dpg.common.base_class import SHARED_DEFAULTS, THESIS_CRITIC, LinearPolicyGradient
 from sb3_dpg.spg.policies import LinearGaussianPolicy
 
+#: SPG's and NSPG's default exploration: the adaptive rule, not the deterministic classes' ``"model_range"``,
+#: which widens σ while the critic's quadratic model of ``Q`` holds. σ_π follows the exploration's σ, so a wider
+#: σ changes what SPG maximises, the return of a wider Gaussian policy, whose best mean in a clipped action box
+#: is not the deterministic optimum: NSPG on ``LQR1D-v0`` (15k steps, seeds 0-2) with a fixed σ = 0.4 ends 12-14 %
+#: off the Riccati gain, where NDPG ends 0.02-0.18 % off and NSPG with the box ten times wider (the same noise
+#: in the env's units, hardly clipped) 0.04-0.25 % (``docs/site/algorithms/spg.md``).
+DEFAULT_EXPLORATION = "adaptive"
+
 
 class SPG(LinearPolicyGradient):
     """
@@ -18,9 +26,11 @@ class SPG(LinearPolicyGradient):
     ``importance_weighting`` they are weighted by the clipped importance ratio ``ρ = π/β`` (Degris, White
     & Sutton 2012). The gradient is ``g = F̂ w``.
 
-    By default ``β`` is the exploration the deterministic classes share (``behaviour_std="adaptive"``:
-    σ annealed from 0.4 to 0.1, correlated early, kept as wide as the critic's distance to its maximum
-    asks), and ``π``'s own ``σ_π`` follows it (``policy_std=None``): each trial, ``σ_π = σ_t``. Where the
+    By default ``β`` is the adaptive exploration (``behaviour_std="adaptive"``: σ annealed from 0.4 to 0.1,
+    correlated early, kept as wide as the critic's distance to its maximum asks), and ``π``'s own ``σ_π``
+    follows it (``policy_std=None``): each trial, ``σ_π = σ_t``. The deterministic classes' default,
+    ``"model_range"``, also widens σ while the critic's quadratic model holds; here that would widen ``π``
+    itself and so change the objective (:data:`DEFAULT_EXPLORATION`). Where the
     noise is white, ``β = π``. The samples are not weighted by default (``importance_weighting=False``),
     as DPG's are not: the first trials' correlated noise and the critic window's older trials then enter
     the fit as they come. A fixed ``σ_π`` (``policy_std=0.5``) with ``behaviour_std=None`` samples from
@@ -82,7 +92,7 @@ class SPG(LinearPolicyGradient):
         step_rule_kwargs: dict[str, Any] | None = None,
         direction: str = "vanilla",
         policy_std: float | None = None,
-        behaviour_std: Any = SHARED_DEFAULTS["behaviour_std"],
+        behaviour_std: Any = DEFAULT_EXPLORATION,
         max_importance_weight: float = 10.0,
         importance_weighting: bool = False,
         critic_window: int = SHARED_DEFAULTS["critic_window"],
