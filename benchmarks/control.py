@@ -210,9 +210,10 @@ class Variant:
     settings: str
 
 
-#: NDPG with a fixed white-noise σ_β instead of its default exploration ("adaptive": σ annealed but kept as
-#: wide as half the critic's distance to its maximum, the noise correlated over 5 % of the horizon at the
-#: start and white at the end): the check that the default is no worse on a task than the best of these fixed σ.
+#: NDPG with a fixed white-noise σ_β instead of its default exploration ("model_range": σ annealed but kept as
+#: wide as half the critic's distance to its maximum and as a width that grows while the critic's quadratic
+#: model holds over the noise, the noise correlated over 5 % of the horizon at the start and white at the end):
+#: the check that the default is no worse on a task than the best of these fixed σ.
 FIXED_STD_VARIANTS: dict[str, Variant] = {
     f"NDPG σ={std:g}": Variant(
         "NDPG",
@@ -270,7 +271,8 @@ CHOSEN_ON = (
     "CartPoleMDP-v0, MountainCarContinuous-v0, InvertedPendulum-v5, Swimmer-v5 and Pendulum-v1 (part 10), and "
     "their samples fitted unweighted on the same tasks (part 11); the critic's constant outside the ridge on "
     "LQR4D-v0 held at its optimum (part 9) and on LQR4D-v0, the random LQR-v0, Pendulum-v1, ToyMDP-v0, "
-    "GridWorldMDP-v0, CartPoleMDP-v0, MountainCarContinuous-v0, InvertedPendulum-v5 and Swimmer-v5 (part 13)"
+    "GridWorldMDP-v0, CartPoleMDP-v0, MountainCarContinuous-v0, InvertedPendulum-v5 and Swimmer-v5 (part 13); "
+    "the model-range exploration on the four LQRs and the same seven tasks (part 16)"
 )
 #: Learning-curve points after the one at step 0.
 CURVE_POINTS = 10
@@ -1213,9 +1215,10 @@ def exploration_check(summary: list[dict[str, Any]], records: list[dict[str, Any
         "",
         "## NDPG's default exploration against fixed σ",
         "",
-        'NDPG\'s default (`behaviour_std="adaptive"`: σ_β annealed 0.4 → 0.1 but never below half the distance '
-        "the critic sees to its maximum, the noise's correlation time annealed from 5 % of the horizon to "
-        "white noise) against the best of "
+        'NDPG\'s default (`behaviour_std="model_range"`: σ_β annealed 0.4 → 0.1 but never below half the distance '
+        "the critic sees to its maximum, nor below a width that grows, up to 0.4, while a lack-of-fit check finds "
+        "the critic's quadratic model of Q adequate over the noise; the noise's correlation time annealed from 5 % "
+        "of the horizon to white noise) against the best of "
         f"{', '.join(FIXED_STD_VARIANTS)} (white noise), each task with its own best: mean ± 95% CI over seeds; "
         "on the LQRs the gain error (lower is better), elsewhere the final return. The last columns test whether "
         "the default is worse than that best: a one-sided t-test on the per-seed differences, paired by seed (a "

@@ -80,8 +80,9 @@ The evidence behind the pieces of the shared learning rule, printed as tables.
    benchmark's budgets; NSPG with both on the LQRs (it keeps the adaptive rule); and NDPG and NSPG with a fixed
    σ = 0.4 on ``LQR1D-v0`` in its box and in one ten times wider, which shows why.
 
-About 55 minutes on 2 cores in the last full run (part 13 about 9, parts 10 and 11 about 8 each, part 4
-about 6, parts 7 and 12 about 5, part 5 about 4, the others 3 or less); needs the ``bench`` extra, as
+About 55 minutes on 2 cores in the last full run before part 16, which took 12 more (part 13 about 9, parts
+10 and 11 about 8 each, part 4 about 6, parts 7 and 12 about 5, part 5 about 4, the others 3 or less); needs
+the ``bench`` extra, as
 ``benchmarks/control.py`` does, whose task definitions (feature maps, the LQRs' γ) it reuses.
 """
 
