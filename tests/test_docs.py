@@ -79,3 +79,20 @@ def constructor_defaults() -> set[str]:
     conf = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(conf)
     return {name for cls in conf.sb3_dpg.ALGORITHMS.values() for name in conf.constructor_defaults(cls)}
+
+
+def test_every_module_of_the_package_is_in_the_api_reference():
+    """A new module gets its docstrings into the site: each one has an ``automodule`` entry on an API page."""
+    entries = {
+        line.split("::", 1)[1].strip()
+        for page in (SITE / "api").glob("*.rst")
+        for line in page.read_text(encoding="utf-8").splitlines()
+        if line.startswith(".. automodule::")
+    }
+    package = REPO_ROOT / "sb3_dpg"
+    modules = {
+        ".".join(path.relative_to(REPO_ROOT).with_suffix("").parts)
+        for path in package.rglob("*.py")
+        if path.name not in ("__init__.py", "version.py")  # version.py holds only __version__
+    }
+    assert modules - entries == set()

@@ -8,21 +8,21 @@ code differs from the thesis's text, and from this project's algorithms, in ways
 several of the thesis's claims. This module rebuilds the code's procedure out of the project's
 pieces, one switch at a time, so that each difference can be turned on alone:
 
-==================  ==============================================  ===========================================
-switch              corrected (this project)                        as published (the code)
-==================  ==============================================  ===========================================
-``noise``           ``a = μ(s) + σ N(0, 1)``                        ``a = μ(s) + σ U[0, 1)`` (one-sided, mean σ/2)
-``width``           RBF width from the centres' spacing             RBF width ``= σ`` (``Kernels_State(sigma)``)
-``centres``         a grid, ``θ₀ = 0``                              random centres (25 / 25 / 100), ``θ₀ ~ U[±0.1]``
-``baseline``        ``ψ(s) = [φ(s), 1]``                            none
-``critic_features`` ``(a - μ(s)) φ(s)``                             ``a φ(s)`` (``PhiSA``)
-``critic``          LSTD-Q on ``ψ(s')``, γ, ridge 0.03, κ = 0.9     next *row* as successor, γ = 0.98, ridge 1e-5
-``estimator``       the critic fitted on the trial's transitions   fresh start states and re-drawn actions
-``rejection``       every step is taken                             a step is undone if the return estimate falls
-``evaluation``      10 greedy episodes                              ``H`` rollouts; under rejection the kept estimate
-``mdp``             the thesis's text (``ToyMDP-v0`` ...)            the code's (``ToyMDPAsPublished-v0`` ...)
-``constants``       tuned σ and step sizes, normalised actions      the code's σ, step formulas and constants
-==================  ==============================================  ===========================================
+===================  ============================================  =================================================
+switch               corrected (this project)                      as published (the code)
+===================  ============================================  =================================================
+``noise``            ``a = μ(s) + σ N(0, 1)``                      ``a = μ(s) + σ U[0, 1)`` (one-sided, mean σ/2)
+``width``            RBF width from the centres' spacing           RBF width ``= σ`` (``Kernels_State(sigma)``)
+``centres``          a grid, ``θ₀ = 0``                            random centres (25 / 25 / 100), ``θ₀ ~ U[±0.1]``
+``baseline``         ``ψ(s) = [φ(s), 1]``                          none
+``critic_features``  ``(a - μ(s)) φ(s)``                           ``a φ(s)`` (``PhiSA``)
+``critic``           LSTD-Q on ``ψ(s')``, γ, ridge 0.03, κ = 0.9   next *row* as successor, γ = 0.98, ridge 1e-5
+``estimator``        the critic fitted on the trial's transitions  fresh start states and re-drawn actions
+``rejection``        every step is taken                           a step is undone if the return estimate falls
+``evaluation``       10 greedy episodes                            ``H`` rollouts; under rejection the kept estimate
+``mdp``              the thesis's text (``ToyMDP-v0`` ...)         the code's (``ToyMDPAsPublished-v0`` ...)
+``constants``        tuned σ and step sizes, normalised actions    the code's σ, step formulas and constants
+===================  ============================================  =================================================
 
 The first nine are fields of :class:`Procedure`, read by :class:`AsPublishedDPG` and
 :class:`AsPublishedSPG` (subclasses of :class:`~sb3_dpg.dpg.DPG` and :class:`~sb3_dpg.spg.SPG`);
