@@ -437,7 +437,8 @@ class ModelRangeExploration(AdaptiveExploration):
     0.002 (``scripts/check_learning_rule.py --parts 16``; the exploration page of the docs).
 
     :param initial: ``σ_1``, and the widest ``σ``
-    :param final: the anneal's ``σ`` at the end of its schedule, the narrowest, and the first ``σ_w``
+    :param final: the anneal's ``σ`` at the end of its schedule, the narrowest, and the first ``σ_w`` (which grows
+        by factors, so with ``final = 0`` it stays 0 and the rule is the adaptive one)
     :param fraction: see :class:`AnnealedExploration`
     :param scale: see :class:`AdaptiveExploration`
     :param memory: see :class:`AdaptiveExploration`
