@@ -911,21 +911,21 @@ class LinearPolicyGradient(BaseAlgorithm):
         fits = []
         natural = self.direction == "natural"
         batch, behaviour_std = self._critic_data(batch, self.behaviour_scale)
-        instrument_mean = batch.policy_mean if self.critic_instruments == "noise" else None
+        # What the critic fits, for the step rule's estimates and the exploration's model check alike.
+        critic_data = dict(
+            phi=batch.phi,
+            psi=batch.psi,
+            next_psi=batch.next_psi,
+            rewards=batch.rewards,
+            actions=batch.actions,
+            behaviour_mean=batch.behaviour_mean,
+            behaviour_std=behaviour_std,
+            instrument_mean=batch.policy_mean if self.critic_instruments == "noise" else None,
+            terminal=batch.terminal,
+        )
 
         def estimate_at(theta: np.ndarray) -> DirectionEstimate:
-            fit, gradient = policy.fit_critic_deferred(
-                batch.phi,
-                batch.psi,
-                batch.next_psi,
-                batch.rewards,
-                batch.actions,
-                batch.behaviour_mean,
-                behaviour_std,
-                theta=theta,
-                instrument_mean=instrument_mean,
-                terminal=batch.terminal,
-            )
+            fit, gradient = policy.fit_critic_deferred(**critic_data, theta=theta)
             fits.append(fit)
             geometry = ActionGeometry(batch.phi, policy.mean_actions(batch.phi, theta))
             newton_step = policy.newton_step(fit)
@@ -943,20 +943,7 @@ class LinearPolicyGradient(BaseAlgorithm):
             self.exploration.observe(update.estimate)
             if self.exploration.uses_model_check and (self.n_trials + 1) % self.critic_window == 0:
                 # Once per critic window, so that each check has data of its own.
-                self.exploration.observe_model_check(
-                    policy.check_quadratic_model(
-                        batch.phi,
-                        batch.psi,
-                        batch.next_psi,
-                        batch.rewards,
-                        batch.actions,
-                        batch.behaviour_mean,
-                        behaviour_std,
-                        theta=acting_theta,
-                        instrument_mean=instrument_mean,
-                        terminal=batch.terminal,
-                    )
-                )
+                self.exploration.observe_model_check(policy.check_quadratic_model(**critic_data, theta=acting_theta))
             self.exploration.end_trial()
         if self.critic_gamma_start is not None and self.critic_gamma_start < self.gamma < 1.0:
             self._guard_critic_horizon()

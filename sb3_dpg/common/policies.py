@@ -539,7 +539,6 @@ class LinearPolicy(BasePolicy):
             return fit, lambda: self.gradient(phi, compatible, fit.compatible_weights, rho)
         # ½(a - μ)ᵀH(a - μ) is zero under the target policy at s', like the compatible features: it joins their block.
         offset = actions - mean
-        curvature_features = self.curvature_features(offset)
         # The action features enter the fit in units of the offsets' RMS (about the behaviour σ), and their
         # weights are converted back: the same model of Q, but the ridge weighs the same whatever σ is. In
         # absolute units the features shrink with σ, and as σ anneals the ridge ends up holding the curvature.
@@ -549,12 +548,10 @@ class LinearPolicy(BasePolicy):
         # quarter of the seeds). The critic's own weights (and the saved critic_weights) stay in these
         # units; the fit returned has w and H in the policy's.
         unit = _rms(offset)
-        compatible_unit = unit * self.compatible_scale
         if instruments is not None:
-            instrument_curvature = self.curvature_features(actions - instrument_mean)
-            instruments = np.concatenate([instruments / compatible_unit, instrument_curvature / unit**2], axis=1)
+            instruments = self._action_block(instruments, actions - instrument_mean, unit)
         joint = self.critic.fit(
-            np.concatenate([compatible / compatible_unit, curvature_features / unit**2], axis=1),
+            self._action_block(compatible, offset, unit),
             psi,
             next_psi,
             rewards,
@@ -564,10 +561,21 @@ class LinearPolicy(BasePolicy):
         )
         fit = dataclasses.replace(
             joint,
-            compatible_weights=joint.compatible_weights[: self.n_params] / compatible_unit,
+            compatible_weights=joint.compatible_weights[: self.n_params] / (unit * self.compatible_scale),
             curvature=self.curvature_matrix(joint.compatible_weights[self.n_params :] / unit**2),
         )
         return fit, lambda: self.gradient(phi, compatible, fit.compatible_weights, rho)
+
+    def _action_block(self, compatible: np.ndarray, offsets: np.ndarray, unit: float) -> np.ndarray:
+        """
+        :param compatible: compatible features (or their instruments) of a batch
+        :param offsets: the actions' offsets from the mean they were formed with, ``(T, m)``
+        :param unit: the offsets' RMS
+        :return: the critic's action block in units of the offsets' RMS: the compatible features over
+            ``unit`` times their scale, and the curvature features over ``unit²``
+        """
+        curvature = self.curvature_features(offsets) / unit**2
+        return np.concatenate([compatible / (unit * self.compatible_scale), curvature], axis=1)
 
     def check_quadratic_model(
         self,
@@ -606,18 +614,15 @@ class LinearPolicy(BasePolicy):
         mean = self.mean_actions(phi, theta)
         offset = actions - mean
         unit = _rms(offset)
-        compatible_unit = unit * self.compatible_scale
         rho = self.importance_weights(actions, mean, behaviour_mean, behaviour_std)
 
-        def action_features(offsets: np.ndarray, instrument_of: np.ndarray) -> np.ndarray:
-            compatible = self.compatible_features(phi, actions, instrument_of) / compatible_unit
-            curvature = self.curvature_features(offsets) / unit**2
-            return np.concatenate([compatible, curvature, hermite_features(offsets / unit, phi)], axis=1)
+        def action_features(centre: np.ndarray) -> np.ndarray:
+            offsets = actions - centre
+            model = self._action_block(self.compatible_features(phi, actions, centre), offsets, unit)
+            return np.concatenate([model, hermite_features(offsets / unit, phi)], axis=1)
 
-        features = action_features(offset, mean)
-        instruments = None
-        if instrument_mean is not None:
-            instruments = action_features(actions - instrument_mean, instrument_mean)
+        features = action_features(mean)
+        instruments = None if instrument_mean is None else action_features(instrument_mean)
         n_model = self.n_params + self.n_curvature_features
         if self._check_critic is None or self._check_critic.n_compatible != features.shape[1]:
             critic = self.critic
