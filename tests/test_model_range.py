@@ -127,7 +127,7 @@ def settled(rule: ModelRangeExploration) -> ModelRangeExploration:
     for _ in range(100):
         rule.observe(DirectionEstimate(np.ones(1), np.ones(1), ActionGeometry(phi, mean), np.zeros(1)))
         rule.end_trial()
-    assert rule.std == rule.final == 0.1
+    assert rule.std == pytest.approx(rule.final) and rule.final == 0.1  # the anneal ends a rounding below final
     return rule
 
 
@@ -153,7 +153,7 @@ def test_the_width_grows_on_passing_checks_to_the_widest_and_falls_on_failing_on
     assert rule.width == rule.initial == 0.4  # capped at the widest σ
     for _ in range(2):
         rule.observe_model_check(check(-2.0, quartic=0.5))  # the model misses a large quartic term
-    assert rule.width == 0.1 == rule.std  # 0.4 / 4, then floored at final
+    assert rule.width == 0.1 and rule.std == pytest.approx(0.1)  # 0.4 / 4, then floored at final
     rule.observe_model_check(None)  # a singular check counts as failing
     assert rule.misfit == math.inf and rule.width == 0.1
 
@@ -201,6 +201,10 @@ def test_on_the_toy_mdp_the_narrow_peaks_keep_the_width_at_its_narrowest(algorit
     model = algorithm("ToyMDP-v0", seed=0, behaviour_std="model_range").learn(2_000)
     assert model.exploration.width == model.exploration.final
     assert model.exploration.misfit > model.exploration.tolerance
+    # No check passed, so the run is the adaptive rule's, bit for bit, past the anneal's end (trial 50 of 100) too.
+    adaptive = algorithm("ToyMDP-v0", seed=0, behaviour_std="adaptive").learn(2_000)
+    assert model.exploration.progress == 1.0 and model.exploration.std == adaptive.exploration.std
+    np.testing.assert_array_equal(model.policy.theta, adaptive.policy.theta)
 
 
 def test_the_deterministic_classes_default_to_it_and_the_stochastic_ones_keep_the_adaptive_rule() -> None:

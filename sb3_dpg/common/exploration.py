@@ -489,7 +489,9 @@ class ModelRangeExploration(AdaptiveExploration):
 
     @property
     def std(self) -> float:
-        return max(super().std, self.width)
+        # At its floor the width leaves the adaptive rule's σ as it is: the anneal ends a rounding below
+        # ``final``, and the rule must be the adaptive one, bit for bit, where no check ever passes.
+        return super().std if self.width <= self.final else max(super().std, self.width)
 
     def observe_model_check(self, check: QuadraticModelCheck | None) -> None:
         if check is not None:
