@@ -166,6 +166,7 @@ def test_the_width_grows_on_passing_checks_to_the_widest_and_falls_on_failing_on
         ({"checks": 2.5}, "checks"),
         ({"widen": 0.5}, "widen"),
         ({"narrow": math.inf}, "narrow"),
+        ({"final": 0.0}, "final > 0"),
     ],
 )
 def test_bad_settings_fail_at_construction(kwargs: dict, match: str) -> None:

@@ -437,8 +437,8 @@ class ModelRangeExploration(AdaptiveExploration):
     0.002 (``scripts/check_learning_rule.py --parts 16``; the exploration page of the docs).
 
     :param initial: ``σ_1``, and the widest ``σ``
-    :param final: the anneal's ``σ`` at the end of its schedule, the narrowest, and the first ``σ_w`` (which grows
-        by factors, so with ``final = 0`` it stays 0 and the rule is the adaptive one)
+    :param final: the anneal's ``σ`` at the end of its schedule, the narrowest, and the first ``σ_w``; it must be
+        positive, as ``σ_w`` grows from it by factors
     :param fraction: see :class:`AnnealedExploration`
     :param scale: see :class:`AdaptiveExploration`
     :param memory: see :class:`AdaptiveExploration`
@@ -473,6 +473,11 @@ class ModelRangeExploration(AdaptiveExploration):
         anneal_correlation: bool = True,
     ) -> None:
         super().__init__(initial, final, fraction, scale, memory, correlation, correlation_time, anneal_correlation)
+        if self.final == 0.0:
+            raise ValueError(
+                "model_range needs final > 0: its width starts at final and grows by factors, so from 0 it never "
+                "would. Pass a final > 0, or behaviour_std='adaptive' for an anneal to 0"
+            )
         _check_positive("tolerance", tolerance)
         if not (isinstance(checks, (int, np.integer)) and not isinstance(checks, bool) and checks >= 2):
             raise ValueError(f"checks must be an integer >= 2 (the test needs the spread of its checks), got {checks!r}")
