@@ -433,8 +433,9 @@ class ModelRangeExploration(AdaptiveExploration):
     not (Nocedal & Wright 2006, ch. 4), here for the region the noise samples. The check runs from the
     start, so a width earned during the anneal carries on after it. On the LQRs it passes and σ stays at
     ``initial``; on the control benchmark's other tasks (the thesis's MDPs, MountainCar, Pendulum,
-    InvertedPendulum, Swimmer) it hardly ever does, and NDPG's returns are the adaptive rule's to within
-    0.002 (``scripts/check_learning_rule.py --parts 16``; the exploration page of the docs).
+    InvertedPendulum, Swimmer) it hardly ever does, and NDPG's returns are the adaptive rule's: a width at its
+    floor leaves the adaptive rule's σ as it is (``scripts/check_learning_rule.py --parts 16``; the exploration
+    page of the docs).
 
     :param initial: ``σ_1``, and the widest ``σ``
     :param final: the anneal's ``σ`` at the end of its schedule, the narrowest, and the first ``σ_w``; it must be
