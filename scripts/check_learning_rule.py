@@ -79,8 +79,11 @@ The evidence behind the pieces of the shared learning rule, printed as tables.
    LQRs (15k steps), and the mean return over 20 deterministic episodes on part 13's other tasks at the control
    benchmark's budgets; NSPG with both on the LQRs (it keeps the adaptive rule); and NDPG and NSPG with a fixed
    σ = 0.4 on ``LQR1D-v0`` in its box and in one ten times wider, which shows why.
+17. **The spread of the LQR gains**: NDPG with its defaults on ``LQR4D-v0`` and ``LQR-v0`` (15k steps, 40 seeds),
+   each seed's gain error against the error of the seeds' mean gain (a bias or a variance), and the trust region's
+   averaging from 0.3 of the planned trials instead of 0.5, 10 seeds paired on part 16's tasks.
 
-About 55 minutes on 2 cores in the last full run before part 16, which took 12 more (part 13 about 9, parts
+About 55 minutes on 2 cores in the last full run before part 16, which took 9 to 12 more, and part 17 4 (part 13 about 9, parts
 10 and 11 about 8 each, part 4 about 6, parts 7 and 12 about 5, part 5 about 4, the others 3 or less); needs
 the ``bench`` extra, as
 ``benchmarks/control.py`` does, whose task definitions (feature maps, the LQRs' γ) it reuses.
@@ -651,6 +654,43 @@ def print_model_range(pool: concurrent.futures.Executor, n_seeds: int = 10) -> N
         print(f"{algorithm:<5} " + "   ".join(cells))
 
 
+def lqr_gain(env_id: str, budget: int, seed: int) -> np.ndarray:
+    """:return: the gain ``K`` of NDPG's policy after ``budget`` steps with its defaults (``a = -K s``)"""
+    import sb3_dpg
+    from sb3_dpg_envs.lqr import gain_of
+
+    return gain_of(sb3_dpg.NDPG(env_id, seed=seed, policy_kwargs=LQR_POLICY).learn(budget))
+
+
+#: Part 17's LQRs, the two whose worst seed of part 16 is closest to the 2 % line.
+SPREAD_TASKS = ("LQR4D-v0", "LQR-v0")
+
+
+def print_gain_spread(pool: concurrent.futures.Executor, n_seeds: int = 40) -> None:
+    import gymnasium as gym
+
+    from sb3_dpg_envs.lqr import optimal_gain, relative_gain_error
+
+    print(
+        f"17. The spread of the LQR gains: NDPG with its defaults, 15k steps, {n_seeds} seeds: each seed's gain error "
+        "% (mean ± 95 % CI, the worst, the seeds above 2 %) against the error of the mean of the seeds' gains, which "
+        "a bias common to the seeds would keep and their variance would not; then the trust region's averaging "
+        "started at 0.3 of the planned trials instead of 0.5, which puts more trials into the mean, 10 seeds paired"
+    )
+    for env_id in SPREAD_TASKS:
+        optimum = optimal_gain(gym.make(env_id).unwrapped, control.LQR_GAMMA).gain
+        gains = list(pool.map(lqr_gain, [env_id] * n_seeds, [15_000] * n_seeds, range(n_seeds)))
+        errors = np.array([100 * relative_gain_error(gain, optimum) for gain in gains])
+        worst = int(errors.argmax())
+        print(
+            f"{env_id:<25} per seed {_mean_and_ci(list(errors))} (worst {errors[worst]:.2f}, seed {worst}; "
+            f"{int((errors > 2).sum())} above 2 %)   the seeds' mean gain "
+            f"{100 * relative_gain_error(np.mean(gains, axis=0), optimum):.3f}"
+        )
+    variants = (("0.5", {}), ("0.3", {"step_rule_kwargs": {"averaging_start": 0.3}}))
+    print_paired_variants(pool, variants, MODEL_RANGE_TASKS, ("NDPG",), 10)
+
+
 def print_paired(
     pool: concurrent.futures.Executor,
     setting: str,
@@ -681,7 +721,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--seeds", type=int, default=6, help="seeds of parts 3 and 4 (part 1 runs 12, part 2 25)")
     parser.add_argument("--workers", type=int, default=2)
-    parser.add_argument("--parts", default="1,2,3,4,5,6,7,8,9,10,11,12,13,14,15,16", help="which tables to print, e.g. 1,3")
+    parser.add_argument("--parts", default="1,2,3,4,5,6,7,8,9,10,11,12,13,14,15,16,17", help="which tables to print, e.g. 1,3")
     args = parser.parse_args()
     parts = {int(part) for part in args.parts.split(",")}
     seeds = range(args.seeds)
@@ -703,6 +743,7 @@ def main() -> None:
             (14, lambda: print_final_width(pool)),
             (15, lambda: print_anneal_length(pool)),
             (16, lambda: print_model_range(pool)),
+            (17, lambda: print_gain_spread(pool)),
         ):
             if part in parts:
                 table()
