@@ -81,11 +81,12 @@ The evidence behind the pieces of the shared learning rule, printed as tables.
    σ = 0.4 on ``LQR1D-v0`` in its box and in one ten times wider, which shows why.
 17. **The spread of the LQR gains**: NDPG with its defaults on ``LQR4D-v0`` and ``LQR-v0`` (15k steps, 40 seeds),
    each seed's gain error against the error of the seeds' mean gain (a bias or a variance), and the trust region's
-   averaging from 0.3 of the planned trials instead of 0.5, 10 seeds paired on part 16's tasks.
+   averaging from 0.3 of the planned trials instead of 0.5 for NDPG, DPG, SPG and NSPG, 10 seeds paired on part 16's
+   tasks.
 
-About 55 minutes on 2 cores in the last full run before part 16, which took 9 to 12 more, and part 17 4 (part 13 about 9, parts
-10 and 11 about 8 each, part 4 about 6, parts 7 and 12 about 5, part 5 about 4, the others 3 or less); needs
-the ``bench`` extra, as
+About 55 minutes on 2 cores in the last full run before part 16, which took 9 to 12 more, and part 17 about
+16 (part 13 about 9, parts 10 and 11 about 8 each, part 4 about 6, parts 7 and 12 about 5, part 5 about 4, the
+others 3 or less); needs the ``bench`` extra, as
 ``benchmarks/control.py`` does, whose task definitions (feature maps, the LQRs' γ) it reuses.
 """
 
@@ -675,7 +676,8 @@ def print_gain_spread(pool: concurrent.futures.Executor, n_seeds: int = 40) -> N
         f"17. The spread of the LQR gains: NDPG with its defaults, 15k steps, {n_seeds} seeds: each seed's gain error "
         "% (mean ± 95 % CI, the worst, the seeds above 2 %) against the error of the mean of the seeds' gains, which "
         "a bias common to the seeds would keep and their variance would not; then the trust region's averaging "
-        "started at 0.3 of the planned trials instead of 0.5, which puts more trials into the mean, 10 seeds paired"
+        "started at 0.3 of the planned trials instead of 0.5, which puts more trials into the mean, each class with "
+        "its defaults, 10 seeds paired"
     )
     for env_id in SPREAD_TASKS:
         optimum = optimal_gain(gym.make(env_id).unwrapped, control.LQR_GAMMA).gain
@@ -688,7 +690,7 @@ def print_gain_spread(pool: concurrent.futures.Executor, n_seeds: int = 40) -> N
             f"{100 * relative_gain_error(np.mean(gains, axis=0), optimum):.3f}"
         )
     variants = (("0.5", {}), ("0.3", {"step_rule_kwargs": {"averaging_start": 0.3}}))
-    print_paired_variants(pool, variants, MODEL_RANGE_TASKS, ("NDPG",), 10)
+    print_paired_variants(pool, variants, MODEL_RANGE_TASKS, ("NDPG", "DPG", "SPG", "NSPG"), 10)
 
 
 def print_paired(
