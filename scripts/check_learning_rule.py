@@ -174,13 +174,20 @@ def toy_return(name: str, kwargs: dict[str, Any], seed: int) -> float:
     return float(np.mean(evaluation.discounted_returns))
 
 
-def _gain_error(model: Any, env_id: str) -> float:
-    """:return: ``‖K - K*‖_F / ‖K*‖_F`` of the gain ``model``'s policy applies, against the Riccati gain at the LQR's γ"""
+def _optimal_gain(env_id: str) -> np.ndarray:
+    """:return: the Riccati gain ``K*`` of the LQR ``env_id`` at the benchmark's γ"""
     import gymnasium as gym
 
-    from sb3_dpg_envs.lqr import gain_of, optimal_gain, relative_gain_error
+    from sb3_dpg_envs.lqr import optimal_gain
 
-    return relative_gain_error(gain_of(model), optimal_gain(gym.make(env_id).unwrapped, control.LQR_GAMMA).gain)
+    return optimal_gain(gym.make(env_id).unwrapped, control.LQR_GAMMA).gain
+
+
+def _gain_error(model: Any, env_id: str) -> float:
+    """:return: ``‖K - K*‖_F / ‖K*‖_F`` of the gain ``model``'s policy applies, against the Riccati gain at the LQR's γ"""
+    from sb3_dpg_envs.lqr import gain_of, relative_gain_error
+
+    return relative_gain_error(gain_of(model), _optimal_gain(env_id))
 
 
 def _evaluation_env(env_id: str, seed: int) -> Any:
@@ -200,14 +207,21 @@ def _mean_return(model: Any, env: Any, n_episodes: int = 20) -> float:
     return float(evaluate_policy(model, env, n_eval_episodes=n_episodes, deterministic=True)[0])
 
 
+def lqr_gain(env_id: str, budget: int, seed: int, kwargs: dict[str, Any] | None = None, algorithm: str = "NDPG") -> np.ndarray:
+    """:return: the gain ``K`` (``a = -K s``) of ``algorithm`` (a class name) after ``budget`` steps, with ``kwargs``"""
+    import sb3_dpg
+    from sb3_dpg_envs.lqr import gain_of
+
+    kwargs = dict(kwargs or {})
+    policy_kwargs = kwargs.pop("policy_kwargs", LQR_POLICY)
+    return gain_of(sb3_dpg.ALGORITHMS[algorithm](env_id, seed=seed, policy_kwargs=policy_kwargs, **kwargs).learn(budget))
+
+
 def lqr_gain_error(env_id: str, budget: int, kwargs: dict[str, Any], seed: int, algorithm: str = "NDPG") -> float:
     """:return: ``‖K - K*‖_F / ‖K*‖_F`` of ``algorithm`` (a class name) after ``budget`` steps"""
-    import sb3_dpg
+    from sb3_dpg_envs.lqr import relative_gain_error
 
-    kwargs = dict(kwargs)
-    policy_kwargs = kwargs.pop("policy_kwargs", LQR_POLICY)
-    model = sb3_dpg.ALGORITHMS[algorithm](env_id, seed=seed, policy_kwargs=policy_kwargs, **kwargs).learn(budget)
-    return _gain_error(model, env_id)
+    return relative_gain_error(lqr_gain(env_id, budget, seed, kwargs, algorithm), _optimal_gain(env_id))
 
 
 def final_returns(
@@ -655,22 +669,12 @@ def print_model_range(pool: concurrent.futures.Executor, n_seeds: int = 10) -> N
         print(f"{algorithm:<5} " + "   ".join(cells))
 
 
-def lqr_gain(env_id: str, budget: int, seed: int) -> np.ndarray:
-    """:return: the gain ``K`` of NDPG's policy after ``budget`` steps with its defaults (``a = -K s``)"""
-    import sb3_dpg
-    from sb3_dpg_envs.lqr import gain_of
-
-    return gain_of(sb3_dpg.NDPG(env_id, seed=seed, policy_kwargs=LQR_POLICY).learn(budget))
-
-
 #: Part 17's LQRs, the two whose worst seed of part 16 is closest to the 2 % line.
 SPREAD_TASKS = ("LQR4D-v0", "LQR-v0")
 
 
 def print_gain_spread(pool: concurrent.futures.Executor, n_seeds: int = 40) -> None:
-    import gymnasium as gym
-
-    from sb3_dpg_envs.lqr import optimal_gain, relative_gain_error
+    from sb3_dpg_envs.lqr import relative_gain_error
 
     print(
         f"17. The spread of the LQR gains: NDPG with its defaults, 15k steps, {n_seeds} seeds: each seed's gain error "
@@ -680,7 +684,7 @@ def print_gain_spread(pool: concurrent.futures.Executor, n_seeds: int = 40) -> N
         "its defaults, 10 seeds paired"
     )
     for env_id in SPREAD_TASKS:
-        optimum = optimal_gain(gym.make(env_id).unwrapped, control.LQR_GAMMA).gain
+        optimum = _optimal_gain(env_id)
         gains = list(pool.map(lqr_gain, [env_id] * n_seeds, [15_000] * n_seeds, range(n_seeds)))
         errors = np.array([100 * relative_gain_error(gain, optimum) for gain in gains])
         worst = int(errors.argmax())
