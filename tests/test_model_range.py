@@ -145,17 +145,18 @@ def test_the_rule_is_registered_and_is_the_adaptive_rule_until_a_check_passes() 
 def test_the_width_grows_on_passing_checks_to_the_widest_and_falls_on_failing_ones() -> None:
     rule = settled(planned(ModelRangeExploration(checks=4, widen=2.0, narrow=4.0)))
     rule.observe_model_check(check(-2.0))
-    assert rule.width == 0.1  # one check: the test decides from half of `checks` on
+    assert rule.width == 0.1 and not rule.holds_std  # one check: the test decides from half of `checks` on
     rule.observe_model_check(check(-2.1))
     assert rule.width == pytest.approx(0.2) and rule.std == pytest.approx(0.2) and rule.misfit < 0.2
     for _ in range(3):
         rule.observe_model_check(check(-2.0))
-    assert rule.width == rule.initial == 0.4  # capped at the widest σ
+    assert rule.width == rule.initial == 0.4 and rule.holds_std  # capped at the widest σ, where σ stays
     for _ in range(2):
         rule.observe_model_check(check(-2.0, quartic=0.5))  # the model misses a large quartic term
     assert rule.width == 0.1 and rule.std == pytest.approx(0.1)  # 0.4 / 4, then floored at final
     rule.observe_model_check(None)  # a singular check counts as failing
-    assert rule.misfit == math.inf and rule.width == 0.1
+    assert rule.misfit == math.inf and rule.width == 0.1 and not rule.holds_std
+    assert not AdaptiveExploration().holds_std
 
 
 @pytest.mark.parametrize(
@@ -194,7 +195,18 @@ def test_on_an_lqr_the_width_grows_and_the_gain_ends_closer_than_with_the_adapti
     model.save(tmp_path / "model")
     loaded = NDPG.load(tmp_path / "model", env=gym.make("LQR2D-v0"))
     assert loaded.exploration.width == exploration.width and len(loaded.exploration.recent_checks) == exploration.checks
-    assert loaded.exploration.std == exploration.std
+    assert loaded.exploration.std == exploration.std and loaded.step_rule.held_since == model.step_rule.held_since
+
+
+def test_once_the_width_holds_sigma_at_its_widest_the_iterates_are_averaged_from_early_in_the_run() -> None:
+    model = NDPG("LQR1D-v0", seed=0, policy_kwargs=LQR_POLICY).learn(15_000)
+    rule, trials = model.step_rule, model.n_trials
+    # The width reaches its cap before the middle of the run, and the averaging starts at the later of that
+    # trial and 0.3 of the run, instead of at 0.5.
+    assert rule.held_since is not None and rule.held_since < 0.5 * trials
+    assert rule.averaged_iterates == trials - max(math.floor(0.3 * trials), rule.held_since) > trials // 2
+    adaptive = NDPG("LQR1D-v0", seed=0, policy_kwargs=LQR_POLICY, behaviour_std="adaptive").learn(15_000)
+    assert adaptive.step_rule.held_since is None and adaptive.step_rule.averaged_iterates == trials // 2
 
 
 @pytest.mark.parametrize("algorithm", [NDPG, NSPG])

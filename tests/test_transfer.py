@@ -262,11 +262,42 @@ def test_a_rule_saved_before_the_mean_of_the_iterates_loads_and_averages() -> No
     assert "iterate_mean" not in TrustRegionStep.__dict__ and TrustRegionStep.iterate_mean is None  # no shared state
 
 
+def test_the_averaging_starts_early_once_the_exploration_holds_its_std() -> None:
+    rule = TrustRegionStep()
+    rule.plan(10)
+    rule.t = 4  # past 0.3 of the run, before 0.5
+    assert rule.current_averaging_start == 0.5 and not rule.in_averaging_phase()
+    rule.observe_held_exploration()
+    assert rule.held_since == 4 and rule.current_averaging_start == 0.3 and rule.in_averaging_phase()
+    rule.t = 3  # the phase starts after the share, as it does at 0.5
+    assert not rule.in_averaging_phase()
+    # The earlier of the two shares; with either off the rule keeps averaging_start.
+    for kwargs, start in (
+        (dict(averaging_start=0.2), 0.2),
+        (dict(early_averaging_start=None), 0.5),
+        (dict(averaging_start=None), None),
+    ):
+        other = TrustRegionStep(**kwargs)
+        other.observe_held_exploration()
+        assert other.current_averaging_start == start
+    # Saved before the early start existed: the rule loads with averaging_start alone.
+    state = {k: v for k, v in rule.__dict__.items() if k not in ("early_averaging_start", "held_since")}
+    legacy = TrustRegionStep.__new__(TrustRegionStep)
+    legacy.__setstate__(state)
+    assert legacy.early_averaging_start is None and legacy.held_since is None
+    legacy.observe_held_exploration()
+    assert legacy.current_averaging_start == 0.5
+    copied = pickle.loads(pickle.dumps(rule))
+    assert copied.held_since == 4 and copied.current_averaging_start == 0.3
+
+
 @pytest.mark.parametrize(
     ("kwargs", "message"),
     [
         (dict(warmup_trials=0), "warmup_trials"),
         (dict(averaging_start=1.0), "averaging_start"),
+        (dict(early_averaging_start=1.0), "early_averaging_start"),
+        (dict(early_averaging_start=True), "early_averaging_start"),
         (dict(reversal_decay=0.0), "reversal_decay"),
         (dict(reversal_lag=0), "reversal_lag"),
     ],

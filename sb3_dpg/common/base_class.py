@@ -945,6 +945,8 @@ class LinearPolicyGradient(BaseAlgorithm):
                 # Once per critic window, so that each check has data of its own.
                 self.exploration.observe_model_check(policy.check_quadratic_model(**critic_data, theta=acting_theta))
             self.exploration.end_trial()
+            if self.exploration.holds_std:
+                self.step_rule.observe_held_exploration()
         if self.critic_gamma_start is not None and self.critic_gamma_start < self.gamma < 1.0:
             self._guard_critic_horizon()
         self.n_trials += 1

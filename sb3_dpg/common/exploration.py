@@ -144,6 +144,15 @@ class Exploration(ABC):
         :param check: the check, or ``None`` where its fit was singular
         """
 
+    @property
+    def holds_std(self) -> bool:
+        """
+        :return: whether the rule, on its own evidence, holds ``σ`` fixed at its widest (the model-range
+            width at its cap): the objective the policy climbs, smoothed by the noise, then stops moving,
+            and the trust region may start averaging its iterates early (``early_averaging_start``)
+        """
+        return False
+
     def end_trial(self) -> None:
         """Advance to the next trial."""
         self.t += 1
@@ -435,7 +444,8 @@ class ModelRangeExploration(AdaptiveExploration):
     ``initial``; on the control benchmark's other tasks (the thesis's MDPs, MountainCar, Pendulum,
     InvertedPendulum, Swimmer) it hardly ever does, and NDPG's returns are the adaptive rule's: a width at its
     floor leaves the adaptive rule's σ as it is (``scripts/check_learning_rule.py --parts 16``; the exploration
-    page of the docs).
+    page of the docs). A width at its cap holds ``σ`` at ``initial`` (:attr:`holds_std`), and the trust region
+    then averages its iterates from earlier in the run (its ``early_averaging_start``).
 
     :param initial: ``σ_1``, and the widest ``σ``
     :param final: the anneal's ``σ`` at the end of its schedule, the narrowest, and the first ``σ_w``; it must be
@@ -498,6 +508,11 @@ class ModelRangeExploration(AdaptiveExploration):
         # At its floor the width leaves the adaptive rule's σ as it is: the anneal ends a rounding below
         # ``final``, and the rule must be the adaptive one, bit for bit, where no check ever passes.
         return super().std if self.width <= self.final else max(super().std, self.width)
+
+    @property
+    def holds_std(self) -> bool:
+        # σ = max(σ_adaptive, σ_w) and σ_adaptive <= initial, so a width at its cap fixes σ at initial.
+        return self.width >= self.initial
 
     def observe_model_check(self, check: QuadraticModelCheck | None) -> None:
         if check is not None:

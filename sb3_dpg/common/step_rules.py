@@ -343,6 +343,12 @@ class StepRule(ABC):
         """:return: whether the current trial's iterate enters :attr:`iterate_mean` (never, unless a rule says so)"""
         return False
 
+    def observe_held_exploration(self) -> None:
+        """
+        Hear that the exploration holds ``σ`` fixed (see
+        :attr:`~sb3_dpg.common.exploration.Exploration.holds_std`); most rules ignore it.
+        """
+
     def begin_average(self) -> None:
         """Forget the iterates averaged so far: ``learn()`` calls it as it starts."""
         self.iterate_mean, self.averaged_iterates = None, 0
@@ -569,8 +575,17 @@ class TrustRegionStep(StepRule):
         steps make θ an exponential average of the critic's maximisers, θ̄ is the mean of those
         (``docs/site/step_rules.md``). The default, 0.5, is where the default exploration's anneal
         (``"adaptive"``, ``"anneal"``) stops: while σ falls, the maximiser of the σ-smoothed objective
-        moves, and the average would lag behind it. Kesten's rule also waits for this phase. ``None``:
-        neither
+        moves, and the average would lag behind it (a run whose exploration holds ``σ`` fixed averages earlier:
+        ``early_averaging_start``). Kesten's rule also waits for this phase. ``None``: neither
+    :param early_averaging_start: the earlier share (default 0.3) from which the iterates are averaged in a run
+        whose exploration has held ``σ`` fixed at its widest
+        (:attr:`~sb3_dpg.common.exploration.Exploration.holds_std`: the model-range rule once the critic's
+        quadratic model has held over the noise long enough for its width to reach its cap). With ``σ`` fixed the
+        smoothed objective does not move, so the reason to wait for the anneal's end is gone, and the longer
+        average has the smaller variance: on the four LQRs at 15k steps, the largest gain error over 40 seeds
+        falls from 2.08 % to 1.71 % for NDPG and to 1.72 % for DPG (``docs/site/step_rules.md``; a setting chosen on
+        the LQRs). The phase then starts at this share, or at once where the run is past it, and lasts to the
+        end of the run. ``None`` keeps ``averaging_start``
     :param max_step_norm: cap on ``‖Δθ‖``
     """
 
@@ -585,6 +600,7 @@ class TrustRegionStep(StepRule):
         averaging_start: float | None = 0.5,
         reversal_decay: float | None = 10.0,
         reversal_lag: int = 10,
+        early_averaging_start: float | None = 0.3,
         max_step_norm: float | None = None,
     ) -> None:
         super().__init__(max_step_norm)
@@ -604,13 +620,15 @@ class TrustRegionStep(StepRule):
         if warmup_trials is not None and not (isinstance(warmup_trials, (int, np.integer)) and warmup_trials >= 1):
             raise ValueError(f"warmup_trials must be an integer >= 1 or None, got {warmup_trials!r}")
         self.warmup_trials = None if warmup_trials is None else int(warmup_trials)
-        if averaging_start is not None and not (
-            isinstance(averaging_start, (int, float, np.floating, np.integer)) and 0.0 <= averaging_start < 1.0
-        ):
-            raise ValueError(
-                f"averaging_start must be a share of the planned trials in [0, 1) or None, got {averaging_start!r}"
-            )
+        for name, share in (("averaging_start", averaging_start), ("early_averaging_start", early_averaging_start)):
+            if share is not None and not (
+                isinstance(share, (int, float, np.floating, np.integer)) and not isinstance(share, bool) and 0.0 <= share < 1.0
+            ):
+                raise ValueError(f"{name} must be a share of the planned trials in [0, 1) or None, got {share!r}")
         self.averaging_start = None if averaging_start is None else float(averaging_start)
+        self.early_averaging_start = None if early_averaging_start is None else float(early_averaging_start)
+        #: The trial after which the exploration first held σ fixed, ``None`` before (see ``early_averaging_start``).
+        self.held_since: int | None = None
         if reversal_decay is not None:
             _check_positive("reversal_decay", reversal_decay)
         if not (isinstance(reversal_lag, (int, np.integer)) and reversal_lag >= 1):
@@ -641,6 +659,8 @@ class TrustRegionStep(StepRule):
             "reversal_decay": None,
             "reversal_lag": 10,
             "reversals": 0,
+            "early_averaging_start": None,
+            "held_since": None,
         }
         self.__dict__.update({**legacy, **state})
         if "recent_directions" not in self.__dict__:
@@ -670,11 +690,23 @@ class TrustRegionStep(StepRule):
                 self.reversals += 1
         recent.append(direction.copy())
 
+    def observe_held_exploration(self) -> None:
+        if self.held_since is None:
+            self.held_since = self.t
+
+    @property
+    def current_averaging_start(self) -> float | None:
+        """:return: the share of the planned trials the averaging phase starts from (see ``early_averaging_start``)"""
+        if self.averaging_start is None or self.held_since is None or self.early_averaging_start is None:
+            return self.averaging_start
+        return min(self.averaging_start, self.early_averaging_start)
+
     def in_averaging_phase(self) -> bool:
         """:return: whether the current trial is in the averaging phase (see ``averaging_start``)"""
-        if self.averaging_start is None or self.total_trials is None:
+        start = self.current_averaging_start
+        if start is None or self.total_trials is None:
             return False
-        return self.t > self.averaging_start * self.total_trials
+        return self.t > start * self.total_trials
 
     def _step(self, theta: np.ndarray, estimate_at: EstimateFn) -> StepUpdate:
         estimate = estimate_at(theta)
