@@ -79,13 +79,14 @@ The evidence behind the pieces of the shared learning rule, printed as tables.
    LQRs (15k steps), and the mean return over 20 deterministic episodes on part 13's other tasks at the control
    benchmark's budgets; NSPG with both on the LQRs (it keeps the adaptive rule); and NDPG and NSPG with a fixed
    σ = 0.4 on ``LQR1D-v0`` in its box and in one ten times wider, which shows why.
-17. **The spread of the LQR gains**: NDPG with its defaults on ``LQR4D-v0`` and ``LQR-v0`` (15k steps, 40 seeds),
-   each seed's gain error against the error of the seeds' mean gain (a bias or a variance), and the trust region's
-   averaging from 0.3 of the planned trials instead of 0.5 for NDPG, DPG, SPG and NSPG, 10 seeds paired on part 16's
-   tasks.
+17. **The spread of the LQR gains**: NDPG and DPG on the four LQRs (15k steps, 40 seeds), with their defaults,
+   whose trust region averages from 0.3 of the run once the model-range exploration holds σ at its widest, and
+   with the averaging from 0.5 whatever the exploration does (the default before): each seed's gain error against
+   the error of the seeds' mean gain (a bias or a variance). Then the averaging from 0.3 of the planned trials in
+   every run, against the defaults, for NDPG, DPG, SPG and NSPG, 10 seeds paired on part 16's tasks.
 
 About 55 minutes on 2 cores in the last full run before part 16, which took 9 to 12 more, and part 17 about
-16 (part 13 about 9, parts 10 and 11 about 8 each, part 4 about 6, parts 7 and 12 about 5, part 5 about 4, the
+22 (part 13 about 9, parts 10 and 11 about 8 each, part 4 about 6, parts 7 and 12 about 5, part 5 about 4, the
 others 3 or less); needs the ``bench`` extra, as
 ``benchmarks/control.py`` does, whose task definitions (feature maps, the LQRs' γ) it reuses.
 """
@@ -669,31 +670,43 @@ def print_model_range(pool: concurrent.futures.Executor, n_seeds: int = 10) -> N
         print(f"{algorithm:<5} " + "   ".join(cells))
 
 
-#: Part 17's LQRs, the two whose worst seed of part 16 is closest to the 2 % line.
-SPREAD_TASKS = ("LQR4D-v0", "LQR-v0")
+#: The averaging from mid-run whatever the exploration holds: the trust region's default before ``early_averaging_start``.
+MID_RUN_AVERAGING = {"step_rule_kwargs": {"early_averaging_start": None}}
 
 
 def print_gain_spread(pool: concurrent.futures.Executor, n_seeds: int = 40) -> None:
     from sb3_dpg_envs.lqr import relative_gain_error
 
     print(
-        f"17. The spread of the LQR gains: NDPG with its defaults, 15k steps, {n_seeds} seeds: each seed's gain error "
-        "% (mean ± 95 % CI, the worst, the seeds above 2 %) against the error of the mean of the seeds' gains, which "
-        "a bias common to the seeds would keep and their variance would not; then the trust region's averaging "
-        "started at 0.3 of the planned trials instead of 0.5, which puts more trials into the mean, each class with "
-        "its defaults, 10 seeds paired"
+        f"17. The spread of the LQR gains, 15k steps, {n_seeds} seeds: each seed's gain error % (mean ± 95 % CI, the "
+        "worst, the seeds above 2 %) and the error of the mean of the seeds' gains, which a bias common to the seeds "
+        "would keep and their variance would not; NDPG and DPG with their defaults, whose trust region averages its "
+        "iterates from 0.3 of the run once the exploration holds σ at its widest, and with the averaging from 0.5 "
+        "whatever the exploration holds (early_averaging_start=None, the default before). Then the averaging from "
+        "0.3 of the run in every run (averaging_start=0.3) against the defaults, each class, 10 seeds paired"
     )
-    for env_id in SPREAD_TASKS:
-        optimum = _optimal_gain(env_id)
-        gains = list(pool.map(lqr_gain, [env_id] * n_seeds, [15_000] * n_seeds, range(n_seeds)))
-        errors = np.array([100 * relative_gain_error(gain, optimum) for gain in gains])
-        worst = int(errors.argmax())
-        print(
-            f"{env_id:<25} per seed {_mean_and_ci(list(errors))} (worst {errors[worst]:.2f}, seed {worst}; "
-            f"{int((errors > 2).sum())} above 2 %)   the seeds' mean gain "
-            f"{100 * relative_gain_error(np.mean(gains, axis=0), optimum):.3f}"
-        )
-    variants = (("0.5", {}), ("0.3", {"step_rule_kwargs": {"averaging_start": 0.3}}))
+    for algorithm in ("NDPG", "DPG"):
+        for env_id, _ in MODEL_RANGE_TASKS[:4]:
+            optimum = _optimal_gain(env_id)
+            for label, kwargs in (("defaults", {}), ("from 0.5", MID_RUN_AVERAGING)):
+                gains = list(
+                    pool.map(
+                        lqr_gain,
+                        [env_id] * n_seeds,
+                        [15_000] * n_seeds,
+                        range(n_seeds),
+                        [kwargs] * n_seeds,
+                        [algorithm] * n_seeds,
+                    )
+                )
+                errors = np.array([100 * relative_gain_error(gain, optimum) for gain in gains])
+                worst = int(errors.argmax())
+                print(
+                    f"{algorithm:<5} {env_id:<10} {label:<9} per seed {_mean_and_ci(list(errors))} (worst "
+                    f"{errors[worst]:.2f}, seed {worst}; {int((errors > 2).sum())} above 2 %)   the seeds' mean gain "
+                    f"{100 * relative_gain_error(np.mean(gains, axis=0), optimum):.3f}"
+                )
+    variants = (("defaults", {}), ("0.3", {"step_rule_kwargs": {"averaging_start": 0.3}}))
     print_paired_variants(pool, variants, MODEL_RANGE_TASKS, ("NDPG", "DPG", "SPG", "NSPG"), 10)
 
 
