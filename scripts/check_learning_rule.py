@@ -84,6 +84,8 @@ The evidence behind the pieces of the shared learning rule, printed as tables.
    with the averaging from 0.5 whatever the exploration does (the default before): each seed's gain error against
    the error of the seeds' mean gain (a bias or a variance). Then the averaging from 0.3 of the planned trials in
    every run, against the defaults, for NDPG, DPG, SPG and NSPG, 10 seeds paired on part 16's tasks.
+18. **LQRs no setting was chosen on**: six random systems of ``LQR-v0``'s family (2 to 6 states, 1 to 3 actions),
+   NDPG with its defaults and with the averaging from 0.5 whatever the exploration does, 15k steps, 10 seeds.
 
 About 55 minutes on 2 cores in the last full run before part 16, which took 9 to 12 more, and part 17 about
 22 (part 13 about 9, parts 10 and 11 about 8 each, part 4 about 6, parts 7 and 12 about 5, part 5 about 4, the
@@ -175,13 +177,13 @@ def toy_return(name: str, kwargs: dict[str, Any], seed: int) -> float:
     return float(np.mean(evaluation.discounted_returns))
 
 
-def _optimal_gain(env_id: str) -> np.ndarray:
-    """:return: the Riccati gain ``K*`` of the LQR ``env_id`` at the benchmark's γ"""
+def _optimal_gain(env_id: str, env_kwargs: dict[str, Any] | None = None) -> np.ndarray:
+    """:return: the Riccati gain ``K*`` of the LQR ``env_id`` (made with ``env_kwargs``) at the benchmark's γ"""
     import gymnasium as gym
 
     from sb3_dpg_envs.lqr import optimal_gain
 
-    return optimal_gain(gym.make(env_id).unwrapped, control.LQR_GAMMA).gain
+    return optimal_gain(gym.make(env_id, **(env_kwargs or {})).unwrapped, control.LQR_GAMMA).gain
 
 
 def _gain_error(model: Any, env_id: str) -> float:
@@ -208,14 +210,27 @@ def _mean_return(model: Any, env: Any, n_episodes: int = 20) -> float:
     return float(evaluate_policy(model, env, n_eval_episodes=n_episodes, deterministic=True)[0])
 
 
-def lqr_gain(env_id: str, budget: int, seed: int, kwargs: dict[str, Any] | None = None, algorithm: str = "NDPG") -> np.ndarray:
-    """:return: the gain ``K`` (``a = -K s``) of ``algorithm`` (a class name) after ``budget`` steps, with ``kwargs``"""
+def lqr_gain(
+    env_id: str,
+    budget: int,
+    seed: int,
+    kwargs: dict[str, Any] | None = None,
+    algorithm: str = "NDPG",
+    env_kwargs: dict[str, Any] | None = None,
+) -> np.ndarray:
+    """
+    :return: the gain ``K`` (``a = -K s``) of ``algorithm`` (a class name) after ``budget`` steps, with ``kwargs``,
+        on ``env_id`` made with ``env_kwargs``
+    """
+    import gymnasium as gym
+
     import sb3_dpg
     from sb3_dpg_envs.lqr import gain_of
 
     kwargs = dict(kwargs or {})
     policy_kwargs = kwargs.pop("policy_kwargs", LQR_POLICY)
-    return gain_of(sb3_dpg.ALGORITHMS[algorithm](env_id, seed=seed, policy_kwargs=policy_kwargs, **kwargs).learn(budget))
+    env = gym.make(env_id, **(env_kwargs or {}))
+    return gain_of(sb3_dpg.ALGORITHMS[algorithm](env, seed=seed, policy_kwargs=policy_kwargs, **kwargs).learn(budget))
 
 
 def lqr_gain_error(env_id: str, budget: int, kwargs: dict[str, Any], seed: int, algorithm: str = "NDPG") -> float:
@@ -710,6 +725,39 @@ def print_gain_spread(pool: concurrent.futures.Executor, n_seeds: int = 40) -> N
     print_paired_variants(pool, variants, MODEL_RANGE_TASKS, ("NDPG", "DPG", "SPG", "NSPG"), 10)
 
 
+#: Random LQRs of ``LQR-v0``'s family that no setting was chosen on (``LQR-v0`` itself is ``n=3, m=2, matrix_seed=0``).
+HELD_OUT_LQRS: tuple[dict[str, int], ...] = (
+    {"n": 3, "m": 2, "matrix_seed": 1},
+    {"n": 3, "m": 2, "matrix_seed": 2},
+    {"n": 3, "m": 2, "matrix_seed": 3},
+    {"n": 2, "m": 1, "matrix_seed": 4},
+    {"n": 5, "m": 2, "matrix_seed": 5},
+    {"n": 6, "m": 3, "matrix_seed": 6},
+)
+
+
+def print_held_out_lqrs(pool: concurrent.futures.Executor, n_seeds: int = 10) -> None:
+    from sb3_dpg_envs.lqr import relative_gain_error
+
+    print(
+        f"18. LQRs no setting was chosen on: random systems of LQR-v0's family, NDPG, 15k steps, {n_seeds} seeds, "
+        "with its defaults and with the averaging from 0.5 whatever the exploration holds "
+        "(early_averaging_start=None): each seed's gain error % (mean ± 95 % CI, the worst, the seeds above 2 %)"
+    )
+    for env_kwargs in HELD_OUT_LQRS:
+        optimum = _optimal_gain("LQR-v0", env_kwargs)
+        cells = []
+        for label, kwargs in (("defaults", {}), ("from 0.5", MID_RUN_AVERAGING)):
+            n = n_seeds
+            gains = pool.map(lqr_gain, ["LQR-v0"] * n, [15_000] * n, range(n), [kwargs] * n, ["NDPG"] * n, [env_kwargs] * n)
+            errors = np.array([100 * relative_gain_error(gain, optimum) for gain in gains])
+            cells.append(
+                f"{label} {_mean_and_ci(list(errors))} (worst {errors.max():.2f}; {int((errors > 2).sum())} above 2 %)"
+            )
+        system = ", ".join(f"{key}={value}" for key, value in env_kwargs.items())
+        print(f"{system:<26} " + "   ".join(cells))
+
+
 def print_paired(
     pool: concurrent.futures.Executor,
     setting: str,
@@ -740,7 +788,9 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--seeds", type=int, default=6, help="seeds of parts 3 and 4 (part 1 runs 12, part 2 25)")
     parser.add_argument("--workers", type=int, default=2)
-    parser.add_argument("--parts", default="1,2,3,4,5,6,7,8,9,10,11,12,13,14,15,16,17", help="which tables to print, e.g. 1,3")
+    parser.add_argument(
+        "--parts", default="1,2,3,4,5,6,7,8,9,10,11,12,13,14,15,16,17,18", help="which tables to print, e.g. 1,3"
+    )
     args = parser.parse_args()
     parts = {int(part) for part in args.parts.split(",")}
     seeds = range(args.seeds)
@@ -763,6 +813,7 @@ def main() -> None:
             (15, lambda: print_anneal_length(pool)),
             (16, lambda: print_model_range(pool)),
             (17, lambda: print_gain_spread(pool)),
+            (18, lambda: print_held_out_lqrs(pool)),
         ):
             if part in parts:
                 table()
