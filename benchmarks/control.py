@@ -272,7 +272,9 @@ CHOSEN_ON = (
     "their samples fitted unweighted on the same tasks (part 11); the critic's constant outside the ridge on "
     "LQR4D-v0 held at its optimum (part 9) and on LQR4D-v0, the random LQR-v0, Pendulum-v1, ToyMDP-v0, "
     "GridWorldMDP-v0, CartPoleMDP-v0, MountainCarContinuous-v0, InvertedPendulum-v5 and Swimmer-v5 (part 13); "
-    "the model-range exploration on the four LQRs and the same seven tasks (part 16)"
+    "the model-range exploration on the four LQRs and the same seven tasks (part 16); the trust region's "
+    "earlier averaging once the exploration holds σ at its widest on the four LQRs, and its averaging from 0.3 of "
+    "every run on them and the same seven tasks (part 17)"
 )
 #: Learning-curve points after the one at step 0.
 CURVE_POINTS = 10
