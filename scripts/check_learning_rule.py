@@ -689,6 +689,29 @@ def print_model_range(pool: concurrent.futures.Executor, n_seeds: int = 10) -> N
 MID_RUN_AVERAGING = {"step_rule_kwargs": {"early_averaging_start": None}}
 
 
+def lqr_gain_errors(
+    pool: concurrent.futures.Executor,
+    env_id: str,
+    kwargs: dict[str, Any],
+    algorithm: str,
+    n_seeds: int,
+    env_kwargs: dict[str, Any] | None = None,
+) -> tuple[list[np.ndarray], np.ndarray, np.ndarray]:
+    """:return: the gains of seeds ``0..n_seeds-1`` after 15k steps, their errors % and the Riccati gain they miss by"""
+    from sb3_dpg_envs.lqr import relative_gain_error
+
+    optimum = _optimal_gain(env_id, env_kwargs)
+    n = n_seeds
+    gains = list(pool.map(lqr_gain, [env_id] * n, [15_000] * n, range(n), [kwargs] * n, [algorithm] * n, [env_kwargs] * n))
+    return gains, np.array([100 * relative_gain_error(gain, optimum) for gain in gains]), optimum
+
+
+def _spread(errors: np.ndarray) -> str:
+    """:return: the seeds' gain errors % as mean ± 95 % CI, the worst seed, and how many are above 2 %"""
+    worst = int(errors.argmax())
+    return f"{_mean_and_ci(list(errors))} (worst {errors[worst]:.2f}, seed {worst}; {int((errors > 2).sum())} above 2 %)"
+
+
 def print_gain_spread(pool: concurrent.futures.Executor, n_seeds: int = 40) -> None:
     from sb3_dpg_envs.lqr import relative_gain_error
 
@@ -702,23 +725,10 @@ def print_gain_spread(pool: concurrent.futures.Executor, n_seeds: int = 40) -> N
     )
     for algorithm in ("NDPG", "DPG"):
         for env_id, _ in MODEL_RANGE_TASKS[:4]:
-            optimum = _optimal_gain(env_id)
             for label, kwargs in (("defaults", {}), ("from 0.5", MID_RUN_AVERAGING)):
-                gains = list(
-                    pool.map(
-                        lqr_gain,
-                        [env_id] * n_seeds,
-                        [15_000] * n_seeds,
-                        range(n_seeds),
-                        [kwargs] * n_seeds,
-                        [algorithm] * n_seeds,
-                    )
-                )
-                errors = np.array([100 * relative_gain_error(gain, optimum) for gain in gains])
-                worst = int(errors.argmax())
+                gains, errors, optimum = lqr_gain_errors(pool, env_id, kwargs, algorithm, n_seeds)
                 print(
-                    f"{algorithm:<5} {env_id:<10} {label:<9} per seed {_mean_and_ci(list(errors))} (worst "
-                    f"{errors[worst]:.2f}, seed {worst}; {int((errors > 2).sum())} above 2 %)   the seeds' mean gain "
+                    f"{algorithm:<5} {env_id:<10} {label:<9} per seed {_spread(errors)}   the seeds' mean gain "
                     f"{100 * relative_gain_error(np.mean(gains, axis=0), optimum):.3f}"
                 )
     variants = (("defaults", {}), ("0.3", {"step_rule_kwargs": {"averaging_start": 0.3}}))
@@ -737,23 +747,16 @@ HELD_OUT_LQRS: tuple[dict[str, int], ...] = (
 
 
 def print_held_out_lqrs(pool: concurrent.futures.Executor, n_seeds: int = 10) -> None:
-    from sb3_dpg_envs.lqr import relative_gain_error
-
     print(
         f"18. LQRs no setting was chosen on: random systems of LQR-v0's family, NDPG, 15k steps, {n_seeds} seeds, "
         "with its defaults and with the averaging from 0.5 whatever the exploration holds "
         "(early_averaging_start=None): each seed's gain error % (mean ± 95 % CI, the worst, the seeds above 2 %)"
     )
     for env_kwargs in HELD_OUT_LQRS:
-        optimum = _optimal_gain("LQR-v0", env_kwargs)
-        cells = []
-        for label, kwargs in (("defaults", {}), ("from 0.5", MID_RUN_AVERAGING)):
-            n = n_seeds
-            gains = pool.map(lqr_gain, ["LQR-v0"] * n, [15_000] * n, range(n), [kwargs] * n, ["NDPG"] * n, [env_kwargs] * n)
-            errors = np.array([100 * relative_gain_error(gain, optimum) for gain in gains])
-            cells.append(
-                f"{label} {_mean_and_ci(list(errors))} (worst {errors.max():.2f}; {int((errors > 2).sum())} above 2 %)"
-            )
+        cells = [
+            f"{label} {_spread(lqr_gain_errors(pool, 'LQR-v0', kwargs, 'NDPG', n_seeds, env_kwargs)[1])}"
+            for label, kwargs in (("defaults", {}), ("from 0.5", MID_RUN_AVERAGING))
+        ]
         system = ", ".join(f"{key}={value}" for key, value in env_kwargs.items())
         print(f"{system:<26} " + "   ".join(cells))
 
