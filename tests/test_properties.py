@@ -162,3 +162,24 @@ def test_env_actions_stay_in_the_action_box_for_any_finite_input(data: st.DataOb
     assert np.all(np.isfinite(env_actions))
     assert np.all((env_actions >= action_space.low) & (env_actions <= action_space.high))
     assert all(action_space.contains(action.astype(action_space.dtype)) for action in env_actions)
+
+
+@FAST
+@given(data=st.data(), normalised=st.booleans())
+def test_env_actions_are_the_affine_image_of_the_clipped_actions(data: st.DataObject, normalised: bool) -> None:
+    # On [-1, 1]^m the map is the identity, and the clipped actions are returned as they are: a fresh
+    # array, bit for bit what centre + half-width x clip gives (0 + 1·x = x).
+    low, high = data.draw(boxes())
+    if normalised:
+        low, high = -np.ones_like(low), np.ones_like(high)
+    dim = len(low)
+    action_space = spaces.Box(low, high, dtype=np.float64)
+    policy = LinearDeterministicPolicy(spaces.Box(-1.0, 1.0, (1,), dtype=np.float32), action_space)
+    actions = data.draw(hnp.arrays(np.float64, (4, dim), elements=st.floats(-10.0, 10.0)))
+    original = actions.copy()
+    env_actions = policy.to_env_actions(actions)
+    centre, half_width = (high + low) / 2, (high - low) / 2
+    expected = np.clip(centre + half_width * np.clip(actions, -1.0, 1.0), low, high)
+    np.testing.assert_array_equal(env_actions, expected)
+    np.testing.assert_array_equal(actions, original)
+    assert not np.shares_memory(env_actions, actions)

@@ -140,6 +140,8 @@ class LinearPolicy(BasePolicy):
         self.action_centre = (high + low) / 2
         self.action_half_width = (high - low) / 2
         self._action_bounds = (low, high)
+        # The thesis's MDPs and most MuJoCo tasks act in [-1, 1]^m itself, where the map is the identity.
+        self._box_is_normalised = bool(np.all(low == -1.0) and np.all(high == 1.0))
         # Rounding is monotone, so if the ends of [-1, 1] map exactly onto the bounds, every action
         # lands inside them; otherwise (some float64 boxes) centre ± half-width is one ulp outside.
         self._clip_env_actions = not (
@@ -378,7 +380,10 @@ class LinearPolicy(BasePolicy):
         :return: the env's actions: clipped to ``[-1, 1]`` and mapped affinely onto the action box
         """
         # maximum/minimum rather than np.clip, whose argument handling costs more than both (benchmarks/README.md).
-        env_actions = self.action_centre + self.action_half_width * np.minimum(np.maximum(actions, -1.0), 1.0)
+        clipped = np.minimum(np.maximum(actions, -1.0), 1.0)
+        if self._box_is_normalised:
+            return clipped
+        env_actions = self.action_centre + self.action_half_width * clipped
         if self._clip_env_actions:
             np.clip(env_actions, *self._action_bounds, out=env_actions)
         return env_actions
