@@ -4,6 +4,7 @@ machine in alternating processes.
 
     python benchmarks/against_revision.py f00963aa              # 4 rounds of 5 repeats (about 4 minutes)
     python benchmarks/against_revision.py f00963aa --rounds 2   # quicker
+    python benchmarks/against_revision.py f00963aa --n-episodes 10   # 200-step trials: mostly per-step costs
 
 The ratio of ``learn()`` to the floor moves with the machine (benchmarks/README.md), so a change of the
 loop is judged against the code before it on one machine, not against a number from another session.
@@ -38,7 +39,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv
 import sb3_dpg, sb3_dpg_envs  # noqa: F401
 from sb3_dpg.dpg import DPG, NDPG
 
-n_steps, repeats = int(sys.argv[1]), int(sys.argv[2])
+n_steps, repeats, n_episodes = int(sys.argv[1]), int(sys.argv[2]), int(sys.argv[3])
 evaluation_in_algorithm = not hasattr(DPG, "thesis_settings")
 
 
@@ -55,11 +56,12 @@ def floor():
 
 def learn(cls, evaluate):
     if evaluation_in_algorithm:
-        model, callback = cls("ToyMDP-v0", seed=0, eval_freq=1 if evaluate else 0, n_eval_episodes=10), None
+        model = cls("ToyMDP-v0", seed=0, n_episodes=n_episodes, eval_freq=1 if evaluate else 0, n_eval_episodes=10)
+        callback = None
     else:
         from sb3_dpg.common.callbacks import GreedyEvalCallback
 
-        model = cls("ToyMDP-v0", seed=0, **cls.thesis_settings)
+        model = cls("ToyMDP-v0", seed=0, n_episodes=n_episodes, **cls.thesis_settings)
         callback = GreedyEvalCallback(eval_freq=1, n_eval_episodes=10) if evaluate else None
     start = time.perf_counter()
     model.learn(n_steps) if callback is None else model.learn(n_steps, callback=callback)
@@ -84,16 +86,15 @@ print(json.dumps({
 """
 
 
-def run(path: str | None, n_steps: int, repeats: int, cwd: str) -> dict:
+def run(path: str | None, n_steps: int, repeats: int, n_episodes: int, cwd: str) -> dict:
     """:return: one measuring process's record, on the package at ``path`` (``None``: this checkout's install)"""
     env = dict(os.environ)
     if path is None:
         env.pop("PYTHONPATH", None)
     else:
         env["PYTHONPATH"] = path
-    out = subprocess.run(
-        [sys.executable, "-c", MEASURE, str(n_steps), str(repeats)], env=env, cwd=cwd, capture_output=True, text=True
-    )
+    command = [sys.executable, "-c", MEASURE, str(n_steps), str(repeats), str(n_episodes)]
+    out = subprocess.run(command, env=env, cwd=cwd, capture_output=True, text=True)
     if out.returncode != 0:
         raise RuntimeError(f"the measuring process failed:\n{out.stderr[-2000:]}")
     return json.loads(out.stdout.strip().splitlines()[-1])
@@ -105,6 +106,12 @@ def main() -> None:
     parser.add_argument("--rounds", type=int, default=4, help="alternations of the two versions (default 4)")
     parser.add_argument("--repeats", type=int, default=5, help="interleaved repeats per process (default 5)")
     parser.add_argument("--steps", type=int, default=20000, help="env steps per learn() (default 20000)")
+    parser.add_argument(
+        "--n-episodes",
+        type=int,
+        default=1,
+        help="episodes per trial (default 1, the thesis's); more spread the per-trial costs over more steps",
+    )
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as scratch:
         worktree, packages = Path(scratch, "worktree"), Path(scratch, "packages")
@@ -116,7 +123,7 @@ def main() -> None:
             records: dict[str, list[dict]] = {args.revision: [], "this checkout": []}
             for round_ in range(1, args.rounds + 1):
                 for label, path in ((args.revision, str(packages)), ("this checkout", None)):
-                    record = run(path, args.steps, args.repeats, cwd=scratch)
+                    record = run(path, args.steps, args.repeats, args.n_episodes, cwd=scratch)
                     records[label].append(record)
                     ratios = ", ".join(f"{key} {value:.3f}x" for key, value in record["ratios"].items())
                     print(f"round {round_} {label}: floor {record['floor_us_per_step']:.1f} us/step; {ratios}", flush=True)
