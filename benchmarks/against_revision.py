@@ -29,7 +29,9 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 
-#: Runs in a fresh interpreter, on the sb3_dpg found first on its path; prints one JSON line.
+#: Runs in a fresh interpreter, on the sb3_dpg found first on its path; prints one JSON line. Its floor is
+#: bench.py's ``time_floor`` written out: bench.py imports the current package's modules, which an older
+#: commit may not have.
 MEASURE = r"""
 import hashlib, json, sys, time
 import gymnasium as gym
